@@ -1,0 +1,5 @@
+//! The `rdv` command line (see README.md).
+
+fn main() {
+    println!("rdv {}", env!("CARGO_PKG_VERSION"));
+}

@@ -1,0 +1,408 @@
+//! Forward-mode automatic differentiation over a generic scalar.
+//!
+//! Every model formula in this crate is written once, generic over [`Scalar`],
+//! and evaluated with `f64` (values), [`Dual`] (value and gradient) or
+//! [`Dual2`] (value, gradient and Hessian). The derivatives are exact to
+//! round-off (SPEC 9 requires exact first and second derivatives); no finite
+//! differences are used in the product.
+
+use core::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A real number type the model formulas can be evaluated with.
+pub trait Scalar:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+{
+    /// A constant (all derivatives zero).
+    fn cst(v: f64) -> Self;
+    /// The value (the real part).
+    fn re(&self) -> f64;
+    /// Applies a scalar function given its value `f`, first derivative `df`
+    /// and second derivative `d2f` at `self.re()` (the chain rule).
+    fn chain(self, f: f64, df: f64, d2f: f64) -> Self;
+
+    /// Sine.
+    fn sin(self) -> Self {
+        let (s, c) = (libm::sin(self.re()), libm::cos(self.re()));
+        self.chain(s, c, -s)
+    }
+    /// Cosine.
+    fn cos(self) -> Self {
+        let (s, c) = (libm::sin(self.re()), libm::cos(self.re()));
+        self.chain(c, -s, -c)
+    }
+    /// Square root (NaN below zero, as `f64::sqrt`).
+    fn sqrt(self) -> Self {
+        let r = libm::sqrt(self.re());
+        self.chain(r, 0.5 / r, -0.25 / (r * r * r))
+    }
+    /// Arc sine (NaN outside [-1, 1]).
+    fn asin(self) -> Self {
+        let v = self.re();
+        let q = 1.0 - v * v;
+        let d = 1.0 / libm::sqrt(q);
+        self.chain(libm::asin(v), d, v * d / q)
+    }
+    /// Hyperbolic tangent.
+    fn tanh(self) -> Self {
+        let t = libm::tanh(self.re());
+        let d = 1.0 - t * t;
+        self.chain(t, d, -2.0 * t * d)
+    }
+    /// The square, `self * self`.
+    fn sq(self) -> Self {
+        self * self
+    }
+}
+
+impl Scalar for f64 {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn re(&self) -> f64 {
+        *self
+    }
+    #[inline]
+    fn chain(self, f: f64, _df: f64, _d2f: f64) -> Self {
+        f
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        libm::sin(self)
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        libm::cos(self)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        libm::sqrt(self)
+    }
+    #[inline]
+    fn asin(self) -> Self {
+        libm::asin(self)
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        libm::tanh(self)
+    }
+}
+
+/// A first-order dual number in `N` directions: value and gradient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual<const N: usize> {
+    /// Value.
+    pub v: f64,
+    /// Gradient with respect to the `N` seeded variables.
+    pub g: [f64; N],
+}
+
+impl<const N: usize> Dual<N> {
+    /// The `i`-th independent variable with value `v` (gradient `e_i`);
+    /// a constant if `i >= N`.
+    pub fn var(v: f64, i: usize) -> Self {
+        let mut g = [0.0; N];
+        if let Some(gi) = g.get_mut(i) {
+            *gi = 1.0;
+        }
+        Self { v, g }
+    }
+}
+
+impl<const N: usize> Scalar for Dual<N> {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Self { v, g: [0.0; N] }
+    }
+    #[inline]
+    fn re(&self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn chain(self, f: f64, df: f64, _d2f: f64) -> Self {
+        let mut g = self.g;
+        for gi in g.iter_mut() {
+            *gi *= df;
+        }
+        Self { v: f, g }
+    }
+}
+
+impl<const N: usize> Add for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, o: Self) -> Self {
+        self.v += o.v;
+        for (a, b) in self.g.iter_mut().zip(o.g.iter()) {
+            *a += b;
+        }
+        self
+    }
+}
+impl<const N: usize> Sub for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn sub(mut self, o: Self) -> Self {
+        self.v -= o.v;
+        for (a, b) in self.g.iter_mut().zip(o.g.iter()) {
+            *a -= b;
+        }
+        self
+    }
+}
+impl<const N: usize> Mul for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        let mut g = [0.0; N];
+        for ((gi, a), b) in g.iter_mut().zip(self.g.iter()).zip(o.g.iter()) {
+            *gi = self.v * b + o.v * a;
+        }
+        Self { v: self.v * o.v, g }
+    }
+}
+impl<const N: usize> Div for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: Self) -> Self {
+        let r = 1.0 / o.v;
+        self * o.chain(r, -r * r, 2.0 * r * r * r)
+    }
+}
+impl<const N: usize> Neg for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        self * -1.0
+    }
+}
+impl<const N: usize> Add<f64> for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, o: f64) -> Self {
+        self.v += o;
+        self
+    }
+}
+impl<const N: usize> Sub<f64> for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn sub(mut self, o: f64) -> Self {
+        self.v -= o;
+        self
+    }
+}
+impl<const N: usize> Mul<f64> for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(mut self, o: f64) -> Self {
+        self.v *= o;
+        for a in self.g.iter_mut() {
+            *a *= o;
+        }
+        self
+    }
+}
+impl<const N: usize> Div<f64> for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: f64) -> Self {
+        self * (1.0 / o)
+    }
+}
+
+/// A second-order dual number in `N` directions: value, gradient and Hessian.
+///
+/// Only the upper triangle `h[i][j], i <= j` is maintained; read entries
+/// through [`Dual2::hess`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual2<const N: usize> {
+    /// Value.
+    pub v: f64,
+    /// Gradient.
+    pub g: [f64; N],
+    /// Hessian, upper triangle (`i <= j`) valid.
+    pub h: [[f64; N]; N],
+}
+
+impl<const N: usize> Dual2<N> {
+    /// The `i`-th independent variable with value `v`; a constant if `i >= N`.
+    pub fn var(v: f64, i: usize) -> Self {
+        let mut d = Self::cst(v);
+        if let Some(gi) = d.g.get_mut(i) {
+            *gi = 1.0;
+        }
+        d
+    }
+    /// Hessian entry `d2/(dy_i dy_j)` (symmetric; 0 out of range).
+    pub fn hess(&self, i: usize, j: usize) -> f64 {
+        let (a, b) = if i <= j { (i, j) } else { (j, i) };
+        self.h.get(a).and_then(|r| r.get(b)).copied().unwrap_or(0.0)
+    }
+}
+
+impl<const N: usize> Scalar for Dual2<N> {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Self {
+            v,
+            g: [0.0; N],
+            h: [[0.0; N]; N],
+        }
+    }
+    #[inline]
+    fn re(&self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn chain(self, f: f64, df: f64, d2f: f64) -> Self {
+        let mut out = self;
+        out.v = f;
+        for i in 0..N {
+            let gi = self.g[i];
+            for j in i..N {
+                out.h[i][j] = df * self.h[i][j] + d2f * gi * self.g[j];
+            }
+            out.g[i] = df * gi;
+        }
+        out
+    }
+}
+
+impl<const N: usize> Add for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, o: Self) -> Self {
+        self.v += o.v;
+        for i in 0..N {
+            self.g[i] += o.g[i];
+            for j in i..N {
+                self.h[i][j] += o.h[i][j];
+            }
+        }
+        self
+    }
+}
+impl<const N: usize> Sub for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn sub(mut self, o: Self) -> Self {
+        self.v -= o.v;
+        for i in 0..N {
+            self.g[i] -= o.g[i];
+            for j in i..N {
+                self.h[i][j] -= o.h[i][j];
+            }
+        }
+        self
+    }
+}
+impl<const N: usize> Mul for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        let mut out = Self::cst(self.v * o.v);
+        for i in 0..N {
+            let (ai, bi) = (self.g[i], o.g[i]);
+            out.g[i] = self.v * bi + o.v * ai;
+            for j in i..N {
+                out.h[i][j] =
+                    self.v * o.h[i][j] + o.v * self.h[i][j] + ai * o.g[j] + self.g[j] * bi;
+            }
+        }
+        out
+    }
+}
+impl<const N: usize> Div for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: Self) -> Self {
+        let r = 1.0 / o.v;
+        self * o.chain(r, -r * r, 2.0 * r * r * r)
+    }
+}
+impl<const N: usize> Neg for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        self * -1.0
+    }
+}
+impl<const N: usize> Add<f64> for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, o: f64) -> Self {
+        self.v += o;
+        self
+    }
+}
+impl<const N: usize> Sub<f64> for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn sub(mut self, o: f64) -> Self {
+        self.v -= o;
+        self
+    }
+}
+impl<const N: usize> Mul<f64> for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(mut self, o: f64) -> Self {
+        self.v *= o;
+        for i in 0..N {
+            self.g[i] *= o;
+            for j in i..N {
+                self.h[i][j] *= o;
+            }
+        }
+        self
+    }
+}
+impl<const N: usize> Div<f64> for Dual2<N> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: f64) -> Self {
+        self * (1.0 / o)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f<S: Scalar>(x: S, y: S) -> S {
+        (x * y).sin() + (x.sq() + 1.0).sqrt() / y + (x * 0.3).asin() - y.tanh() * x.cos()
+    }
+
+    #[test]
+    fn dual2_matches_closed_form_derivatives() {
+        let (x0, y0) = (0.7, 1.3);
+        let d = f(Dual2::<2>::var(x0, 0), Dual2::<2>::var(y0, 1));
+        assert!((d.v - f(x0, y0)).abs() < 1e-15);
+        // central differences of the first derivative give the Hessian
+        let h = 1e-5;
+        let gx = |x: f64, y: f64| f(Dual::<2>::var(x, 0), Dual::<2>::var(y, 1)).g;
+        for j in 0..2 {
+            let (mut p, mut m) = ([x0, y0], [x0, y0]);
+            p[j] += h;
+            m[j] -= h;
+            let (gp, gm) = (gx(p[0], p[1]), gx(m[0], m[1]));
+            for i in 0..2 {
+                let fd = (gp[i] - gm[i]) / (2.0 * h);
+                assert!((fd - d.hess(i, j)).abs() < 1e-8, "{i}{j}");
+            }
+        }
+        let g1 = gx(x0, y0);
+        assert_eq!(g1, d.g);
+    }
+}

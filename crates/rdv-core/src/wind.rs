@@ -1,0 +1,69 @@
+//! The wind triangle (SPEC 2): from ground-relative flight (ground speed,
+//! course, flight path angle) and a constant inertial wind to air-relative
+//! flight (airspeed, air-mass flight path angle, heading).
+//!
+//! Frame: North-East-Down. Ground velocity = air velocity + wind.
+
+use crate::ad::Scalar;
+
+/// Constant wind velocity in the inertial NED frame \[m/s\].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wind {
+    /// North component `w_x` \[m/s\].
+    pub north: f64,
+    /// East component `w_y` \[m/s\].
+    pub east: f64,
+    /// Down component `w_z` \[m/s\].
+    pub down: f64,
+}
+
+impl Wind {
+    /// Wind speed `v_w = |w|` \[m/s\].
+    pub fn speed(&self) -> f64 {
+        libm::sqrt(self.north * self.north + self.east * self.east + self.down * self.down)
+    }
+}
+
+/// Air-relative flight quantities (SPEC 2, wind triangle).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirData<S> {
+    /// Airspeed `v_a` \[m/s\].
+    pub airspeed: S,
+    /// Air-mass-relative flight path angle `gamma_a` \[rad\].
+    pub flight_path: S,
+    /// Heading `psi_A` \[rad\], the direction the nose points.
+    pub heading: S,
+    /// Crab angle `chi_A - psi_A` \[rad\].
+    pub crab: S,
+}
+
+/// Solves the wind triangle (SPEC 2) for ground speed `v` \[m/s\], course
+/// `chi` \[rad\] and flight path angle `gamma` \[rad\] in wind `w`.
+pub fn air_data<S: Scalar>(v: S, chi: S, gamma: S, w: &Wind) -> AirData<S> {
+    let (cc, sc) = (chi.cos(), chi.sin());
+    let (cg, sg) = (gamma.cos(), gamma.sin());
+    let along = cc * cg * w.north + sc * cg * w.east - sg * w.down;
+    let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
+    let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
+    let flight_path = ((v * sg + w.down) / airspeed).asin();
+    let cross = (sc * -w.north + cc * w.east) / (airspeed * flight_path.cos());
+    let crab = cross.asin();
+    AirData {
+        airspeed,
+        flight_path,
+        heading: chi - crab,
+        crab,
+    }
+}
+
+/// Ground velocity (NED, m/s) from air-relative flight and wind: the inverse
+/// of [`air_data`], `v_ground = v_a (cos psi cos gamma_a, sin psi cos gamma_a,
+/// -sin gamma_a) + w`.
+pub fn ground_velocity(airspeed: f64, heading: f64, flight_path: f64, w: &Wind) -> [f64; 3] {
+    let cg = libm::cos(flight_path);
+    [
+        airspeed * libm::cos(heading) * cg + w.north,
+        airspeed * libm::sin(heading) * cg + w.east,
+        -airspeed * libm::sin(flight_path) + w.down,
+    ]
+}

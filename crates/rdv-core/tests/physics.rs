@@ -1,0 +1,650 @@
+//! Physics tests of the models (issue 2): identities, derivatives against
+//! finite differences, cross-checks between coordinate systems, SPEC values.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
+
+use rdv_core::ad::{Dual, Dual2};
+use rdv_core::constraints::{scaled, NC};
+use rdv_core::desired::{glide_angle, trim};
+use rdv_core::initial::rollout;
+use rdv_core::model::{input, state, Model, UavState, UgvState, NU, NX, NXU};
+use rdv_core::path::{Path, Segment};
+use rdv_core::rk4::{step, step_hessian, step_jacobian, Input, State};
+use rdv_core::scenario::Scenario;
+use rdv_core::wind::{air_data, ground_velocity, Wind};
+
+/// A small deterministic generator (xorshift64*), so failures reproduce.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let r = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * r
+    }
+}
+
+fn random_point(rng: &mut Rng) -> ([f64; NX], [f64; NU]) {
+    let x = [
+        rng.uniform(-50.0, 50.0),
+        rng.uniform(-50.0, 50.0),
+        rng.uniform(-60.0, -1.0),
+        rng.uniform(-3.0, 3.0),
+        rng.uniform(-0.1, 0.15),
+        rng.uniform(-0.5, 0.5),
+        rng.uniform(-0.4, 0.4),
+        rng.uniform(10.0, 18.0),
+        // around the turn of turn90, where the curvature blends and bends
+        rng.uniform(1190.0, 1270.0),
+    ];
+    let u = [
+        rng.uniform(0.0, 2.0),
+        rng.uniform(-0.08, 0.08),
+        rng.uniform(0.2, 0.7),
+        rng.uniform(-2.0, 2.0),
+    ];
+    (x, u)
+}
+
+fn stack(x: &[f64; NX], u: &[f64; NU]) -> [f64; NXU] {
+    core::array::from_fn(|i| if i < NX { x[i] } else { u[i - NX] })
+}
+fn split(y: &[f64; NXU]) -> ([f64; NX], [f64; NU]) {
+    (
+        core::array::from_fn(|i| y[i]),
+        core::array::from_fn(|i| y[NX + i]),
+    )
+}
+
+/// Central finite-difference Jacobian (fourth-order, five-point stencil) of
+/// `g: R^13 -> R^M` at `y`.
+fn fd_jacobian<const M: usize>(
+    g: impl Fn(&[f64; NXU]) -> [f64; M],
+    y: &[f64; NXU],
+) -> [[f64; NXU]; M] {
+    let mut jac = [[0.0; NXU]; M];
+    for j in 0..NXU {
+        let h = 1e-4;
+        let at = |d: f64| {
+            let mut p = *y;
+            p[j] += d;
+            g(&p)
+        };
+        let (p2, p1, m1, m2) = (at(2.0 * h), at(h), at(-h), at(-2.0 * h));
+        for i in 0..M {
+            jac[i][j] = (-p2[i] + 8.0 * p1[i] - 8.0 * m1[i] + m2[i]) / (12.0 * h);
+        }
+    }
+    jac
+}
+
+/// Entry-wise relative error of `a` against `b`, relative to each entry's
+/// size but not below 1e-3 of the largest entry (so round-off on entries that
+/// are zero in exact arithmetic does not count).
+fn rel_err<const M: usize>(a: &[[f64; NXU]; M], b: &[[f64; NXU]; M]) -> f64 {
+    let big = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst = 0.0f64;
+    for (ra, rb) in a.iter().zip(b.iter()) {
+        for (va, vb) in ra.iter().zip(rb.iter()) {
+            let scale = va.abs().max(1e-3 * big).max(1e-12);
+            worst = worst.max((va - vb).abs() / scale);
+        }
+    }
+    worst
+}
+
+fn turn_model() -> Model {
+    Scenario::turn90().model()
+}
+
+#[test]
+fn wind_triangle_round_trip() {
+    let winds = [
+        Wind::default(),
+        Wind {
+            north: -4.33,
+            east: 2.5,
+            down: 0.0,
+        },
+        Wind {
+            north: 6.0,
+            east: -5.0,
+            down: 1.0,
+        },
+        Wind {
+            north: 0.0,
+            east: 8.0,
+            down: -1.5,
+        },
+    ];
+    let mut worst = 0.0f64;
+    for w in &winds {
+        for v in [10.0, 14.0, 18.0, 24.0] {
+            for ic in 0..24 {
+                let chi = -3.0 + 0.26 * ic as f64;
+                for gamma in [-0.2, -0.05, 0.0, 0.1, 0.25] {
+                    let a = air_data(v, chi, gamma, w);
+                    let g = ground_velocity(a.airspeed, a.heading, a.flight_path, w);
+                    let vh = (g[0] * g[0] + g[1] * g[1]).sqrt();
+                    let v2 = (vh * vh + g[2] * g[2]).sqrt();
+                    let chi2 = g[1].atan2(g[0]);
+                    let gamma2 = (-g[2]).atan2(vh);
+                    let dchi = (chi2 - chi + std::f64::consts::PI)
+                        .rem_euclid(2.0 * std::f64::consts::PI)
+                        - std::f64::consts::PI;
+                    worst = worst
+                        .max((v2 - v).abs() / v)
+                        .max(dchi.abs())
+                        .max((gamma2 - gamma).abs());
+                }
+            }
+        }
+    }
+    assert!(worst < 1e-12, "round trip error {worst:e}");
+    // zero wind: air and ground coincide
+    let a = air_data(15.0, 0.3, 0.05, &Wind::default());
+    assert!((a.airspeed - 15.0).abs() < 1e-14 && a.crab.abs() < 1e-15);
+}
+
+#[test]
+fn error_dynamics_derivatives_match_finite_differences() {
+    let model = turn_model();
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    for _ in 0..20 {
+        let (x, u) = random_point(&mut rng);
+        let y = stack(&x, &u);
+        let f = |y: &[f64; NXU]| {
+            let (x, u) = split(y);
+            model.error_dynamics(&x, &u)
+        };
+        let xd: [Dual<NXU>; NX] = core::array::from_fn(|i| Dual::var(x[i], i));
+        let ud: [Dual<NXU>; NU] = core::array::from_fn(|i| Dual::var(u[i], NX + i));
+        let fd = model.error_dynamics(&xd, &ud);
+        let jac: [[f64; NXU]; NX] = core::array::from_fn(|i| fd[i].g);
+        let e = rel_err(&jac, &fd_jacobian(f, &y));
+        assert!(e < 1e-6, "Jacobian of f: {e:e}");
+        // Hessians of each f_i: central differences of the exact gradient
+        let x2: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+        let u2: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+        let f2 = model.error_dynamics(&x2, &u2);
+        for i in 0..NX {
+            let gi = |y: &[f64; NXU]| {
+                let (x, u) = split(y);
+                let xd: [Dual<NXU>; NX] = core::array::from_fn(|k| Dual::var(x[k], k));
+                let ud: [Dual<NXU>; NU] = core::array::from_fn(|k| Dual::var(u[k], NX + k));
+                model.error_dynamics(&xd, &ud)[i].g
+            };
+            let hess: [[f64; NXU]; NXU] =
+                core::array::from_fn(|r| core::array::from_fn(|c| f2[i].hess(r, c)));
+            let e = rel_err(&hess, &fd_jacobian(gi, &y));
+            assert!(e < 1e-6, "Hessian of f_{i}: {e:e}");
+            assert_eq!(f2[i].g, jac[i]);
+        }
+    }
+}
+
+#[test]
+fn rk4_derivatives_match_finite_differences() {
+    let model = turn_model();
+    let dt = 0.1;
+    let mut rng = Rng(0x0bad_cafe_f00d_1234);
+    for _ in 0..10 {
+        let (x, u) = random_point(&mut rng);
+        let y = stack(&x, &u);
+        let lam: [f64; NX] = core::array::from_fn(|_| rng.uniform(-2.0, 2.0));
+        let lam = State::from(lam);
+        let big_f = |y: &[f64; NXU]| {
+            let (x, u) = split(y);
+            let v = step(&model, &State::from(x), &Input::from(u), dt);
+            core::array::from_fn::<f64, NX, _>(|i| v[i])
+        };
+        let (xs, us) = (State::from(x), Input::from(u));
+        let (v, a, b) = step_jacobian(&model, &xs, &us, dt);
+        assert!((v - step(&model, &xs, &us, dt)).amax() < 1e-12);
+        let jac: [[f64; NXU]; NX] = core::array::from_fn(|i| {
+            core::array::from_fn(|j| if j < NX { a[(i, j)] } else { b[(i, j - NX)] })
+        });
+        let e = rel_err(&jac, &fd_jacobian(big_f, &y));
+        assert!(e < 1e-6, "RK4 Jacobian: {e:e}");
+        // costate-weighted Hessian against differences of lambda^T dF
+        let (v2, a2, b2, h) = step_hessian(&model, &xs, &us, dt, &lam);
+        assert_eq!((v2, a2, b2), (v, a, b));
+        let grad = |y: &[f64; NXU]| {
+            let (x, u) = split(y);
+            let (_, a, b) = step_jacobian(&model, &State::from(x), &Input::from(u), dt);
+            let ga = a.transpose() * lam;
+            let gb = b.transpose() * lam;
+            core::array::from_fn::<f64, NXU, _>(|j| if j < NX { ga[j] } else { gb[j - NX] })
+        };
+        let hm: [[f64; NXU]; NXU] = core::array::from_fn(|r| core::array::from_fn(|c| h[(r, c)]));
+        let e = rel_err(&hm, &fd_jacobian(grad, &y));
+        assert!(e < 1e-6, "RK4 costate Hessian: {e:e}");
+    }
+}
+
+#[test]
+fn constraint_derivatives_match_finite_differences() {
+    let sc = Scenario::turn90();
+    let model = sc.model();
+    let lim = sc.limits;
+    let mut rng = Rng(0x5eed_5eed_5eed_5eed);
+    for _ in 0..20 {
+        let (x, u) = random_point(&mut rng);
+        let y = stack(&x, &u);
+        let c = |y: &[f64; NXU]| {
+            let (x, u) = split(y);
+            scaled(&model, &lim, &x, &u)
+        };
+        let x2: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+        let u2: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+        let c2 = scaled(&model, &lim, &x2, &u2);
+        let jac: [[f64; NXU]; NC] = core::array::from_fn(|j| c2[j].g);
+        let e = rel_err(&jac, &fd_jacobian(c, &y));
+        assert!(e < 1e-6, "constraint Jacobian: {e:e}");
+        for j in 0..NC {
+            let gj = |y: &[f64; NXU]| {
+                let (x, u) = split(y);
+                let xd: [Dual<NXU>; NX] = core::array::from_fn(|k| Dual::var(x[k], k));
+                let ud: [Dual<NXU>; NU] = core::array::from_fn(|k| Dual::var(u[k], NX + k));
+                scaled(&model, &lim, &xd, &ud)[j].g
+            };
+            let hess: [[f64; NXU]; NXU] =
+                core::array::from_fn(|r| core::array::from_fn(|k| c2[j].hess(r, k)));
+            let fdh = fd_jacobian(gj, &y);
+            // Linear constraints have a zero Hessian: compare absolutely.
+            let e = if hess.iter().flatten().all(|v| *v == 0.0) {
+                fdh.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))
+            } else {
+                rel_err(&hess, &fdh)
+            };
+            assert!(e < 1e-6, "Hessian of constraint {j}: {e:e}");
+        }
+    }
+}
+
+/// Integrates the inertial UAV and UGV models side by side and the error
+/// dynamics, both by RK4 with the same inputs, and returns the worst position
+/// gap [m] between the error-state UAV position and the inertial one.
+fn inertial_vs_error(sc: &Scenario, seconds: f64, dt: f64) -> f64 {
+    let model = sc.model();
+    let mut a = sc.uav0;
+    let mut g = sc.ugv0();
+    let mut x = State::from(model.to_error(&a, &g));
+    let steps = (seconds / dt).round() as usize;
+    let mut worst = 0.0f64;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let air = air_data(a.speed, a.course, a.flight_path, &model.wind);
+        let (thrust, cl) = trim(&model.uav, air.airspeed, 0.0);
+        // a manoeuvre that exercises every term: rolling, climbing, UGV accelerating
+        let u = [
+            thrust + 0.3 * (0.1 * t).sin(),
+            0.05 * (0.3 * t).sin(),
+            cl * (1.0 + 0.03 * (0.2 * t).cos()),
+            0.4 * (0.15 * t).sin(),
+        ];
+        let rk_a = |s: &UavState, k: &UavState, h: f64| UavState {
+            position: core::array::from_fn(|i| s.position[i] + h * k.position[i]),
+            speed: s.speed + h * k.speed,
+            flight_path: s.flight_path + h * k.flight_path,
+            course: s.course + h * k.course,
+            roll: s.roll + h * k.roll,
+        };
+        let rk_g = |s: &UgvState, k: &UgvState, h: f64| UgvState {
+            position: core::array::from_fn(|i| s.position[i] + h * k.position[i]),
+            speed: s.speed + h * k.speed,
+            arc_length: s.arc_length + h * k.arc_length,
+        };
+        let ka1 = model.uav_dynamics(&a, &u);
+        let kg1 = model.ugv_dynamics(&g, &u);
+        let ka2 = model.uav_dynamics(&rk_a(&a, &ka1, dt / 2.0), &u);
+        let kg2 = model.ugv_dynamics(&rk_g(&g, &kg1, dt / 2.0), &u);
+        let ka3 = model.uav_dynamics(&rk_a(&a, &ka2, dt / 2.0), &u);
+        let kg3 = model.ugv_dynamics(&rk_g(&g, &kg2, dt / 2.0), &u);
+        let ka4 = model.uav_dynamics(&rk_a(&a, &ka3, dt), &u);
+        let kg4 = model.ugv_dynamics(&rk_g(&g, &kg3, dt), &u);
+        let comb_a = |a1: &UavState, a2: &UavState, a3: &UavState, a4: &UavState| UavState {
+            position: core::array::from_fn(|i| {
+                a1.position[i] + 2.0 * a2.position[i] + 2.0 * a3.position[i] + a4.position[i]
+            }),
+            speed: a1.speed + 2.0 * a2.speed + 2.0 * a3.speed + a4.speed,
+            flight_path: a1.flight_path
+                + 2.0 * a2.flight_path
+                + 2.0 * a3.flight_path
+                + a4.flight_path,
+            course: a1.course + 2.0 * a2.course + 2.0 * a3.course + a4.course,
+            roll: a1.roll + 2.0 * a2.roll + 2.0 * a3.roll + a4.roll,
+        };
+        let comb_g = |g1: &UgvState, g2: &UgvState, g3: &UgvState, g4: &UgvState| UgvState {
+            position: core::array::from_fn(|i| {
+                g1.position[i] + 2.0 * g2.position[i] + 2.0 * g3.position[i] + g4.position[i]
+            }),
+            speed: g1.speed + 2.0 * g2.speed + 2.0 * g3.speed + g4.speed,
+            arc_length: g1.arc_length + 2.0 * g2.arc_length + 2.0 * g3.arc_length + g4.arc_length,
+        };
+        a = rk_a(&a, &comb_a(&ka1, &ka2, &ka3, &ka4), dt / 6.0);
+        g = rk_g(&g, &comb_g(&kg1, &kg2, &kg3, &kg4), dt / 6.0);
+        x = step(&model, &x, &Input::from(u), dt);
+        let e = model.to_error(&a, &g);
+        for i in [state::EX, state::EY, state::EZ] {
+            worst = worst.max((e[i] - x[i]).abs());
+        }
+    }
+    worst
+}
+
+#[test]
+fn error_dynamics_equal_inertial_models_straight() {
+    let gap = inertial_vs_error(&Scenario::straight(), 60.0, 0.01);
+    assert!(gap < 1e-6, "straight: {gap:e} m");
+}
+
+#[test]
+fn error_dynamics_equal_inertial_models_through_turn() {
+    let mut sc = Scenario::turn90();
+    // start 300 m before the turn so the 60 s window crosses it
+    sc.path = Path::new(
+        &[
+            Segment::Straight { length: 300.0 },
+            Segment::Arc {
+                radius: 35.0,
+                angle: std::f64::consts::FRAC_PI_2,
+            },
+            Segment::Straight { length: 1200.0 },
+        ],
+        [0.0, 0.0],
+        0.0,
+        10.0,
+    )
+    .unwrap();
+    sc.ugv_speed0 = 9.0;
+    let gap = inertial_vs_error(&sc, 60.0, 0.01);
+    assert!(gap < 1e-6, "turn: {gap:e} m");
+}
+
+#[test]
+fn trims_are_equilibria_in_wind() {
+    let sc = Scenario::straight();
+    let mut model = sc.model();
+    model.wind = Wind {
+        north: -4.33,
+        east: 2.5,
+        down: 0.7,
+    };
+    for v in [13.0, 16.0, 19.0] {
+        for chi in [0.0, 1.0, 2.5, -2.0] {
+            for gamma in [0.0, -0.06, 0.04] {
+                let mut x = [0.0; NX];
+                x[state::EV] = 0.5;
+                x[state::VG] = v - 0.5;
+                x[state::EGAMMA] = gamma;
+                x[state::ECHI] = chi - model.path.heading_at(x[state::SG]);
+                let air = air_data(v, chi, gamma, &model.wind);
+                let (thrust, cl) = trim(&model.uav, air.airspeed, gamma);
+                let u = [thrust, 0.0, cl, 0.0];
+                let f = model.error_dynamics(&x, &u);
+                assert!(f[state::EV].abs() < 1e-10, "dv/dt {}", f[state::EV]);
+                assert!(
+                    f[state::EGAMMA].abs() < 1e-10,
+                    "dgamma/dt {}",
+                    f[state::EGAMMA]
+                );
+            }
+        }
+    }
+}
+
+/// `|value - printed| <= half a unit of the printed last digit`.
+fn to_digits(value: f64, printed: f64, decimals: i32) {
+    let half = 0.5 * 10f64.powi(-decimals);
+    assert!(
+        (value - printed).abs() <= half,
+        "{value} vs printed {printed}"
+    );
+}
+
+#[test]
+fn spec7_check_table() {
+    let sc = Scenario::straight();
+    let table = [
+        (0.0, -0.025003, 2000.000, 126.525),
+        (0.25, -0.038382, 1303.023, 82.433),
+        (0.5, -0.051761, 966.412, 61.138),
+        (0.75, -0.065140, 768.121, 48.593),
+        (1.0, -0.078519, 637.442, 40.326),
+    ];
+    let d = sc.descent(0.0);
+    to_digits(d.gamma_0, -0.0250026, 7);
+    to_digits(d.gamma_1, -0.0785191, 7);
+    to_digits(d.gamma_1.to_degrees(), -4.4988, 4);
+    to_digits(glide_angle(&sc.uav, sc.limits.airspeed_max), -0.0785191, 7);
+    for (k, gd, sr, t) in table {
+        let d = sc.descent(k);
+        to_digits(d.gamma_d, gd, 6);
+        to_digits(d.s_r, sr, 3);
+        to_digits(d.rendezvous_time, t, 3);
+        // the desired height reaches 0 exactly at the predicted time
+        let (_, z) = d.speed_height(sc.t_m + d.rendezvous_time * (1.0 - 1e-12));
+        assert!(z.abs() < 1e-6);
+    }
+}
+
+/// The initial flight computed in inertial coordinates (straight, level,
+/// constant speed: exact) and mapped to error coordinates at time `t`.
+fn exact_initial(sc: &Scenario, t: f64) -> [f64; NX] {
+    let model = sc.model();
+    let a0 = sc.uav0;
+    let cg = a0.flight_path.cos();
+    let a = UavState {
+        position: [
+            a0.position[0] + a0.speed * t * a0.course.cos() * cg,
+            a0.position[1] + a0.speed * t * a0.course.sin() * cg,
+            a0.position[2],
+        ],
+        ..a0
+    };
+    let s = sc.ugv_speed0 * t;
+    let g = UgvState {
+        position: model.path.position(s),
+        speed: sc.ugv_speed0,
+        arc_length: s,
+    };
+    model.to_error(&a, &g)
+}
+
+#[test]
+fn initial_trajectory_straight_is_constant() {
+    let sc = Scenario::straight();
+    let n = sc.steps(0.5);
+    let mut x = vec![State::zeros(); n + 1];
+    let mut u = vec![Input::zeros(); n];
+    assert_eq!(
+        rollout(&sc.model(), &sc.uav0, &sc.ugv0(), sc.dt, &mut x, &mut u),
+        n
+    );
+    for (k, xk) in x.iter().enumerate() {
+        for i in 0..NX {
+            if i == state::SG {
+                let s = sc.v0 * sc.dt * k as f64;
+                assert!((xk[i] - s).abs() < 1e-9 * s.max(1.0));
+            } else {
+                assert!(
+                    (xk[i] - x[0][i]).abs() < 1e-9,
+                    "state {i} drifts at knot {k}"
+                );
+            }
+        }
+        let e = exact_initial(&sc, sc.dt * k as f64);
+        for i in 0..NX {
+            assert!((xk[i] - e[i]).abs() < 1e-8, "knot {k} state {i}");
+        }
+    }
+    // the inputs are the level trim: the UAV is in equilibrium
+    let f = sc.model().error_dynamics(
+        &core::array::from_fn(|i| x[0][i]),
+        &core::array::from_fn(|i| u[0][i]),
+    );
+    assert!(f[state::EV].abs() < 1e-12 && f[state::EGAMMA].abs() < 1e-12);
+    assert_eq!(u[0][input::ROLL_RATE], 0.0);
+}
+
+/// Largest one-step gap between the RK4 step and the exact flight [m] on turn90.
+fn turn_step_gap(dt: f64) -> f64 {
+    let sc = Scenario::turn90();
+    let model = sc.model();
+    let mut x = vec![State::zeros(); 2];
+    let mut u = vec![Input::zeros(); 1];
+    rollout(&model, &sc.uav0, &sc.ugv0(), dt, &mut x, &mut u);
+    let steps = (170.0 / dt) as usize;
+    let mut worst = 0.0f64;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let e0 = State::from(exact_initial(&sc, t));
+        let e1 = exact_initial(&sc, t + dt);
+        let stepped = step(&model, &e0, &u[0], dt);
+        for i in [state::EX, state::EY, state::EZ] {
+            worst = worst.max((stepped[i] - e1[i]).abs());
+        }
+    }
+    worst
+}
+
+/// Rolls the turn90 initial trajectory out at `dt` and returns its last state
+/// and the largest position gap [m] to the exact flight over all knots.
+fn turn_global_gap(dt: f64) -> (State, f64) {
+    let sc = Scenario::turn90();
+    let n = (131.0 / dt).round() as usize;
+    let mut x = vec![State::zeros(); n + 1];
+    let mut u = vec![Input::zeros(); n];
+    rollout(&sc.model(), &sc.uav0, &sc.ugv0(), dt, &mut x, &mut u);
+    let mut worst = 0.0f64;
+    for (k, xk) in x.iter().enumerate() {
+        let e = exact_initial(&sc, dt * k as f64);
+        for i in [state::EX, state::EY, state::EZ] {
+            worst = worst.max((xk[i] - e[i]).abs());
+        }
+    }
+    (x[n], worst)
+}
+
+#[test]
+fn initial_trajectory_turn90_agrees_with_inertial_flight() {
+    // Per step (SPEC 8): below 1e-3 m at dt = 0.1, shrinking like dt^5.
+    let (g1, g2) = (turn_step_gap(0.1), turn_step_gap(0.05));
+    eprintln!("turn90 step gap {g1:e} m (dt 0.1), {g2:e} m (dt 0.05)");
+    assert!(g1 < 1e-3, "step gap {g1:e} m at dt = 0.1");
+    let order = (g1 / g2).log2();
+    assert!(
+        (4.5..5.5).contains(&order),
+        "local order {order} ({g1:e} -> {g2:e})"
+    );
+    // Over the whole horizon the per-step gaps add up (the errors are
+    // kilometres long lever arms after the turn): RK4's global order.
+    let ((last, e1), (_, e2)) = (turn_global_gap(0.1), turn_global_gap(0.05));
+    eprintln!("turn90 global gap {e1:e} m (dt 0.1), {e2:e} m (dt 0.05)");
+    assert!((e1 / e2).log2() > 3.5, "global order {}", (e1 / e2).log2());
+    // at the end the errors have grown to kilometres and the course error to -90 deg
+    assert!(last[state::EX].hypot(last[state::EY]) > 1500.0);
+    assert!(
+        (last[state::ECHI].to_degrees() + 90.0).abs() < 0.01,
+        "{}",
+        last[state::ECHI].to_degrees()
+    );
+}
+
+#[test]
+fn blended_curvature_is_exact_and_smooth() {
+    let sc = Scenario::turn90();
+    let p = sc.path;
+    let w = p.transition;
+    // heading after the full arc (and its transitions) equals the turn angle
+    let before = p.heading_at(1200.0 - w);
+    let after = p.heading_at(1200.0 + 35.0 * std::f64::consts::FRAC_PI_2 + w);
+    assert!((after - before - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    // closed-form heading against a fine quadrature of the curvature
+    let n = 20_000;
+    let (a, b) = (1150.0, 1320.0);
+    let h = (b - a) / n as f64;
+    let chi0 = p.heading_at(a);
+    // compensated (Kahan) sum, so the sum's round-off does not mask the comparison
+    let (mut chi, mut carry) = (chi0, 0.0);
+    let mut worst = 0.0f64;
+    for k in 0..n {
+        let s = a + k as f64 * h;
+        // Simpson on each cell
+        let k0 = p.curvature_derivatives(s).0;
+        let km = p.curvature_derivatives(s + 0.5 * h).0;
+        let k1 = p.curvature_derivatives(s + h).0;
+        let term = h / 6.0 * (k0 + 4.0 * km + k1) - carry;
+        let next = chi + term;
+        carry = (next - chi) - term;
+        chi = next;
+        worst = worst.max((chi - p.heading_at(s + h)).abs());
+    }
+    assert!(worst < 1e-12, "closed form vs quadrature {worst:e}");
+    // sigma, dsigma/ds and d2sigma/ds2 continuous at the transition ends
+    let end = 1200.0 + 35.0 * std::f64::consts::FRAC_PI_2;
+    for c in [1200.0, end] {
+        for edge in [c - w / 2.0, c + w / 2.0] {
+            let (l, r) = (
+                p.curvature_derivatives(edge - 1e-9),
+                p.curvature_derivatives(edge + 1e-9),
+            );
+            assert!(
+                (l.0 - r.0).abs() < 1e-12 && (l.1 - r.1).abs() < 1e-9 && (l.2 - r.2).abs() < 1e-6
+            );
+        }
+    }
+    // the curvature reaches the arc's and stays within it
+    assert!((p.curvature_derivatives(1200.0 + 30.0).0 - 1.0 / 35.0).abs() < 1e-15);
+}
+
+#[test]
+fn path_position_matches_integrated_heading() {
+    let p = Scenario::turn90().path;
+    // integrate (cos chi, sin chi) finely and compare with p_G(s)
+    let n = 400_000;
+    let len = 2600.0;
+    let h = len / n as f64;
+    let (mut north, mut east) = (0.0, 0.0);
+    let mut worst = 0.0f64;
+    for k in 0..n {
+        let s = k as f64 * h;
+        let f = |s: f64| (p.heading_at(s).cos(), p.heading_at(s).sin());
+        let (a, m, b) = (f(s), f(s + 0.5 * h), f(s + h));
+        north += h / 6.0 * (a.0 + 4.0 * m.0 + b.0);
+        east += h / 6.0 * (a.1 + 4.0 * m.1 + b.1);
+        if k % 1000 == 999 {
+            let q = p.position(s + h);
+            worst = worst.max((q[0] - north).abs()).max((q[1] - east).abs());
+        }
+    }
+    assert!(worst < 1e-8, "position {worst:e} m");
+    // an ideal 90-degree arc would end 35 m east of its start and 1200 + 35 m north
+    let end = p.position(1200.0 + 35.0 * std::f64::consts::FRAC_PI_2);
+    assert!(
+        (end[0] - 1235.0).abs() < 0.2 && (end[1] - 35.0).abs() < 0.2,
+        "{end:?}"
+    );
+}
+
+#[test]
+fn inertial_map_round_trip() {
+    let sc = Scenario::turn90();
+    let model = sc.model();
+    let mut rng = Rng(42);
+    for _ in 0..50 {
+        let (x, _) = random_point(&mut rng);
+        let (a, g) = model.to_inertial(&x);
+        let back = model.to_error(&a, &g);
+        for i in 0..NX {
+            assert!(
+                (back[i] - x[i]).abs() < 1e-9,
+                "{i}: {} vs {}",
+                back[i],
+                x[i]
+            );
+        }
+    }
+}
