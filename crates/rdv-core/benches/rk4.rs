@@ -15,7 +15,9 @@ fn bench(c: &mut Criterion) {
     let lam = State::from([0.1, -0.2, 0.3, 0.4, -0.5, 0.6, 0.7, -0.8, 0.9]);
     let dt = 0.1;
     let mut g = c.benchmark_group("rk4");
-    g.bench_function("step", |b| b.iter(|| step(&model, black_box(&x), black_box(&u), dt)));
+    g.bench_function("step", |b| {
+        b.iter(|| step(&model, black_box(&x), black_box(&u), dt))
+    });
     g.bench_function("step_jacobian", |b| {
         b.iter(|| step_jacobian(&model, black_box(&x), black_box(&u), dt))
     });

@@ -19,10 +19,28 @@ pub fn initial_inputs(model: &Model, uav: &UavState) -> Input {
     Input::from(u)
 }
 
+/// Rolls constant inputs `u0` out from `x0` through `steps` RK4 steps of
+/// `dt` [s], calling `visit(k, x_k, u0)` for knots `k = 0..=steps`.
+pub fn roll(
+    model: &Model,
+    x0: &State,
+    u0: &Input,
+    dt: f64,
+    steps: usize,
+    mut visit: impl FnMut(usize, &State, &Input),
+) {
+    let mut xk = *x0;
+    for k in 0..=steps {
+        visit(k, &xk, u0);
+        if k < steps {
+            xk = step(model, &xk, u0, dt);
+        }
+    }
+}
+
 /// Rolls the initial trajectory out from the inertial initial states with
-/// step `dt` \[s\] into `x` (knots `0..=N`) and `u` (knots `0..N`); the grid
-/// length is `N = u.len()`, and `x` must hold at least `N + 1` states.
-/// Returns the number of steps written.
+/// step `dt` [s] into `x` (knots `0..=N`) and `u` (knots `0..N`); the grid
+/// length is `N = min(u.len(), x.len() - 1)`. Returns `N`.
 pub fn rollout(
     model: &Model,
     uav: &UavState,
@@ -32,15 +50,15 @@ pub fn rollout(
     u: &mut [Input],
 ) -> usize {
     let u0 = initial_inputs(model, uav);
-    let mut xk = State::from(model.to_error(uav, ugv));
+    let x0 = State::from(model.to_error(uav, ugv));
     let n = u.len().min(x.len().saturating_sub(1));
-    if let Some(first) = x.first_mut() {
-        *first = xk;
-    }
-    for (uk, xnext) in u.iter_mut().zip(x.iter_mut().skip(1)).take(n) {
-        *uk = u0;
-        xk = step(model, &xk, &u0, dt);
-        *xnext = xk;
-    }
+    roll(model, &x0, &u0, dt, n, |k, xk, uk| {
+        if let Some(slot) = x.get_mut(k) {
+            *slot = *xk;
+        }
+        if let Some(slot) = u.get_mut(k) {
+            *slot = *uk;
+        }
+    });
     n
 }

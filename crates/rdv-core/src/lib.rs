@@ -17,12 +17,16 @@
 #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 
 pub mod ad;
+pub mod barrier;
 pub mod constraints;
 pub mod desired;
 pub mod initial;
 pub mod model;
 pub mod params;
 pub mod path;
+pub mod problem;
+pub mod pronto;
 pub mod rk4;
 pub mod scenario;
+pub mod solution;
 pub mod wind;

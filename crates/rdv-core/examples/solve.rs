@@ -1,0 +1,66 @@
+//! Solve one scenario and print the iteration log: `cargo run --release -p rdv-core --example solve -- straight 0.5`.
+#![allow(missing_docs, clippy::unwrap_used)]
+use rdv_core::problem::Problem;
+use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Workspace};
+use rdv_core::scenario::Scenario;
+use std::time::Instant;
+
+struct Env(Instant);
+impl Environment for Env {
+    fn now(&mut self) -> Option<f64> {
+        Some(self.0.elapsed().as_secs_f64())
+    }
+    fn iteration(&mut self, r: &IterationRecord) {
+        eprintln!(
+            "it {:3} st {} eps {:.0e} cost {:10.5} bar {:11.4e} dec {:9.2e} step {:.3} fo {} viol {:9.2e} t {:.3}",
+            r.iteration, r.stage, r.eps, r.cost, r.barrier, r.decrement, r.step, r.first_order as u8, r.worst_violation, r.elapsed
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let sc = match args.get(1).map(|s| s.as_str()) {
+        Some("turn90") => Scenario::turn90(),
+        _ => Scenario::straight(),
+    };
+    let k: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.5);
+    let p = Problem::new(&sc, k).unwrap();
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 1000];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let tol: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1e-10);
+    let settings = Settings {
+        tolerance: tol,
+        ..Settings::default()
+    };
+    let out = solve(&p, &settings, &mut ws, &mut Env(Instant::now()));
+    println!("{out:?}");
+    let rep = rdv_core::solution::ConstraintReport::new(&p, ws.knots());
+    for (info, st) in rdv_core::constraints::CONSTRAINTS
+        .iter()
+        .zip(rep.stats.iter())
+    {
+        if st.violated_knots > 0 || st.active_knots > 0 {
+            println!(
+                "{:22} worst {:9.3e} {} at t={:6.1} violated {:5} [{:.1}..{:.1}] active {:5}/{}",
+                info.name,
+                st.worst_violation,
+                info.unit,
+                p.time(st.worst_knot),
+                st.violated_knots,
+                p.time(st.first_violated),
+                p.time(st.last_violated),
+                st.active_knots,
+                st.applicable_knots
+            );
+        }
+    }
+    println!(
+        "rendezvous {:?} predicted {:.3}",
+        rdv_core::solution::rendezvous(&p, ws.knots()),
+        p.descent.rendezvous_time
+    );
+    println!("gap {:e}", rdv_core::solution::dynamics_gap(&p, ws.knots()));
+    println!("bytes/knot {}", Workspace::bytes_per_knot());
+}

@@ -1,0 +1,519 @@
+//! The discretised optimal control problem of SPEC 6 and 9 for one scenario
+//! and aggressiveness index: dynamics, desired curve, weights, constraints,
+//! grid; validated so that nothing non-finite or out of range reaches the
+//! solver.
+
+use crate::ad::{Dual2, Scalar};
+use crate::barrier::{relaxed_log, reshape};
+use crate::constraints::{scaled, CONSTRAINTS, NC};
+use crate::desired::{desired, Descent};
+use crate::model::{Model, UavState, NU, NX, NXU};
+use crate::params::Limits;
+use crate::rk4::{HessXU, Input, State};
+use crate::scenario::{Horizon, Scenario, Weights};
+
+/// Largest number of steps a problem may have (a guard against absurd grids).
+pub const MAX_STEPS: usize = 1_000_000;
+
+/// A rejected input: which field, its value, and what is allowed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputError {
+    /// The field, as named in scenario files (e.g. `uav.mass`).
+    pub field: &'static str,
+    /// The offending value.
+    pub value: f64,
+    /// The allowed range or rule, in words.
+    pub allowed: &'static str,
+}
+
+impl core::fmt::Display for InputError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} = {} is invalid: allowed {}",
+            self.field, self.value, self.allowed
+        )
+    }
+}
+
+fn check(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+) -> Result<(), InputError> {
+    if value.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(InputError {
+            field,
+            value,
+            allowed,
+        })
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<(), InputError> {
+    check(field, v, v > 0.0, "a finite number > 0")
+}
+fn finite(field: &'static str, v: f64) -> Result<(), InputError> {
+    check(field, v, true, "a finite number")
+}
+fn non_negative(field: &'static str, v: f64) -> Result<(), InputError> {
+    check(field, v, v >= 0.0, "a finite number >= 0")
+}
+
+/// Validates every number of a scenario and an aggressiveness index.
+pub fn validate(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
+    check(
+        "k_aggr",
+        k_aggr,
+        (0.0..=1.0).contains(&k_aggr),
+        "0 <= k_aggr <= 1",
+    )?;
+    let u = &sc.uav;
+    positive("uav.mass", u.mass)?;
+    positive("uav.wing_area", u.wing_area)?;
+    non_negative("uav.drag_zero_lift", u.drag_zero_lift)?;
+    non_negative("uav.drag_induced", u.drag_induced)?;
+    positive("uav.air_density", u.air_density)?;
+    positive("uav.gravity", u.gravity)?;
+    let l: &Limits = &sc.limits;
+    positive("limits.airspeed_min", l.airspeed_min)?;
+    check(
+        "limits.airspeed_max",
+        l.airspeed_max,
+        l.airspeed_max > l.airspeed_min,
+        "a finite number > limits.airspeed_min",
+    )?;
+    positive("limits.load_factor_min", l.load_factor_min)?;
+    check(
+        "limits.load_factor_max",
+        l.load_factor_max,
+        l.load_factor_max > l.load_factor_min,
+        "a finite number > limits.load_factor_min",
+    )?;
+    check(
+        "limits.flight_path_min",
+        l.flight_path_min,
+        l.flight_path_min < 0.0 && l.flight_path_min > -core::f64::consts::FRAC_PI_2,
+        "-90 deg < flight_path_min < 0",
+    )?;
+    check(
+        "limits.flight_path_max",
+        l.flight_path_max,
+        l.flight_path_max > 0.0 && l.flight_path_max < core::f64::consts::FRAC_PI_2,
+        "0 < flight_path_max < 90 deg",
+    )?;
+    positive("limits.thrust_max", l.thrust_max)?;
+    check(
+        "limits.roll_max",
+        l.roll_max,
+        l.roll_max > 0.0 && l.roll_max < core::f64::consts::FRAC_PI_2,
+        "0 < roll_max < 90 deg",
+    )?;
+    positive("limits.roll_rate_max", l.roll_rate_max)?;
+    positive("limits.lift_coefficient_max", l.lift_coefficient_max)?;
+    positive("limits.ugv_accel_max", l.ugv_accel_max)?;
+    positive("limits.ground_scale", l.ground_scale)?;
+    positive("limits.dock_x", l.dock_x)?;
+    positive("limits.dock_y", l.dock_y)?;
+    positive("limits.dock_z", l.dock_z)?;
+    positive("limits.dock_course", l.dock_course)?;
+    finite("wind.north", sc.wind.north)?;
+    finite("wind.east", sc.wind.east)?;
+    finite("wind.down", sc.wind.down)?;
+    let wind = sc.wind.speed();
+    check(
+        "wind speed",
+        wind,
+        wind < l.airspeed_min,
+        "below limits.airspeed_min (the wind triangle needs airspeed > wind)",
+    )?;
+    let a: &UavState = &sc.uav0;
+    finite("uav0.north", a.position[0])?;
+    finite("uav0.east", a.position[1])?;
+    check(
+        "uav0.down",
+        a.position[2],
+        a.position[2] < 0.0,
+        "a finite number < 0 (NED: above ground)",
+    )?;
+    check(
+        "uav0.speed",
+        a.speed,
+        a.speed > wind,
+        "a finite number > the wind speed",
+    )?;
+    check(
+        "uav0.flight_path",
+        a.flight_path,
+        libm::fabs(a.flight_path) < core::f64::consts::FRAC_PI_2,
+        "|flight_path| < 90 deg",
+    )?;
+    finite("uav0.course", a.course)?;
+    check(
+        "uav0.roll",
+        a.roll,
+        libm::fabs(a.roll) < core::f64::consts::FRAC_PI_2,
+        "|roll| < 90 deg",
+    )?;
+    positive("ugv0.speed", sc.ugv_speed0)?;
+    non_negative("t_m", sc.t_m)?;
+    check(
+        "s_f",
+        sc.s_f,
+        sc.s_f > libm::fabs(a.position[2]),
+        "a finite number > the initial height",
+    )?;
+    positive("v0", sc.v0)?;
+    positive("v_f", sc.v_f)?;
+    check("dt", sc.dt, sc.dt > 0.0 && sc.dt <= 1.0, "0 < dt <= 1 s")?;
+    match sc.horizon {
+        Horizon::Tail(t) => non_negative("t_tail", t)?,
+        Horizon::Fixed(t) => check("horizon", t, t > sc.dt, "a finite number > dt")?,
+    }
+    let w: &Weights = &sc.weights;
+    const NAMES_Q: [&str; NX] = [
+        "weights.q[0]",
+        "weights.q[1]",
+        "weights.q[2]",
+        "weights.q[3]",
+        "weights.q[4]",
+        "weights.q[5]",
+        "weights.q[6]",
+        "weights.q[7]",
+        "weights.q[8]",
+    ];
+    const NAMES_P: [&str; NX] = [
+        "weights.p1[0]",
+        "weights.p1[1]",
+        "weights.p1[2]",
+        "weights.p1[3]",
+        "weights.p1[4]",
+        "weights.p1[5]",
+        "weights.p1[6]",
+        "weights.p1[7]",
+        "weights.p1[8]",
+    ];
+    const NAMES_QR: [&str; NX] = [
+        "weights.q_reg[0]",
+        "weights.q_reg[1]",
+        "weights.q_reg[2]",
+        "weights.q_reg[3]",
+        "weights.q_reg[4]",
+        "weights.q_reg[5]",
+        "weights.q_reg[6]",
+        "weights.q_reg[7]",
+        "weights.q_reg[8]",
+    ];
+    const NAMES_PR: [&str; NX] = [
+        "weights.p_reg[0]",
+        "weights.p_reg[1]",
+        "weights.p_reg[2]",
+        "weights.p_reg[3]",
+        "weights.p_reg[4]",
+        "weights.p_reg[5]",
+        "weights.p_reg[6]",
+        "weights.p_reg[7]",
+        "weights.p_reg[8]",
+    ];
+    const NAMES_R: [&str; NU] = [
+        "weights.r[0]",
+        "weights.r[1]",
+        "weights.r[2]",
+        "weights.r[3]",
+    ];
+    const NAMES_RR: [&str; NU] = [
+        "weights.r_reg[0]",
+        "weights.r_reg[1]",
+        "weights.r_reg[2]",
+        "weights.r_reg[3]",
+    ];
+    for (names, vals) in [
+        (&NAMES_Q, &w.q),
+        (&NAMES_P, &w.p1),
+        (&NAMES_QR, &w.q_reg),
+        (&NAMES_PR, &w.p_reg),
+    ] {
+        for (n, v) in names.iter().zip(vals.iter()) {
+            positive(n, *v)?;
+        }
+    }
+    for (names, vals) in [(&NAMES_R, &w.r), (&NAMES_RR, &w.r_reg)] {
+        for (n, v) in names.iter().zip(vals.iter()) {
+            positive(n, *v)?;
+        }
+    }
+    let steps = libm::ceil(sc.horizon_time(k_aggr) / sc.dt - 1e-9);
+    check(
+        "horizon / dt",
+        steps,
+        (1.0..=MAX_STEPS as f64).contains(&steps),
+        "between 1 and 1000000 steps",
+    )?;
+    Ok(())
+}
+
+/// The discretised optimal control problem (SPEC 6, 9) for one scenario and `k_aggr`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Problem {
+    /// Dynamics.
+    pub model: Model,
+    /// Limits (the constraints of SPEC 5).
+    pub limits: Limits,
+    /// The descent `k_aggr` selects, and with it the desired curve (SPEC 7).
+    pub descent: Descent,
+    /// Cost and regulator weights.
+    pub weights: Weights,
+    /// Initial UAV state (inertial).
+    pub uav0: UavState,
+    /// Initial UGV speed [m/s].
+    pub ugv_speed0: f64,
+    /// Time step `dt` [s].
+    pub dt: f64,
+    /// Number of steps `N`; knots are `0..=N` at `t_k = k dt`.
+    pub steps: usize,
+    /// Initial error state `x0`.
+    pub x0: State,
+}
+
+/// Which knot a cost term belongs to (SPEC 5, 9): which constraints apply.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KnotKind {
+    /// Knot 0: the state is given; only input constraints apply.
+    First,
+    /// Knots `1..N-1`: all constraints.
+    Interior,
+    /// Knot `N`: terminal cost; only state constraints apply.
+    Terminal,
+}
+
+impl KnotKind {
+    /// Whether constraint `info` applies at this kind of knot.
+    pub fn applies(self, involves_input: bool) -> bool {
+        match self {
+            KnotKind::First => involves_input,
+            KnotKind::Interior => true,
+            KnotKind::Terminal => !involves_input,
+        }
+    }
+}
+
+/// Barrier parameters of one continuation stage (SPEC 9, step 6).
+///
+/// Constraints are barred by SPEC 9's relaxed barrier of weight `eps` and
+/// relaxation `delta`, except those marked violated (a bit per constraint in
+/// a per-knot mask): constraints that were still violated at the start of a
+/// stage, such as the airspeed that turn90's initial state forces above
+/// `v_max`. Those get the [`elastic`](crate::barrier::elastic) barrier, whose
+/// pull is bounded by `rho`; see there for why.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BarrierParams {
+    /// Barrier weight `eps`.
+    pub eps: f64,
+    /// Relaxation `delta` (0: pure log barrier).
+    pub delta: f64,
+    /// Margin reshaping steepness `kappa` for constraints flagged `reshape`.
+    pub kappa: f64,
+    /// Largest pull of a violated constraint's elastic barrier, per unit of
+    /// scaled violation and second.
+    pub rho: f64,
+}
+
+impl BarrierParams {
+    /// Barrier value and first two derivatives in the margin `z` of
+    /// constraint `j` under violation mask `mask`, weight included.
+    pub fn evaluate(&self, j: usize, mask: u32, z: f64) -> (f64, f64, f64) {
+        if mask & (1 << j) != 0 {
+            crate::barrier::elastic(z, self.eps, self.rho)
+        } else {
+            let (b, d1, d2) = relaxed_log(z, self.delta);
+            (self.eps * b, self.eps * d1, self.eps * d2)
+        }
+    }
+}
+
+impl Problem {
+    /// Builds the problem for `scenario` and aggressiveness index `k_aggr`,
+    /// rejecting any non-finite or out-of-range input with the field named.
+    pub fn new(scenario: &Scenario, k_aggr: f64) -> Result<Self, InputError> {
+        validate(scenario, k_aggr)?;
+        let model = scenario.model();
+        let x0 = State::from(model.to_error(&scenario.uav0, &scenario.ugv0()));
+        Ok(Self {
+            model,
+            limits: scenario.limits,
+            descent: scenario.descent(k_aggr),
+            weights: scenario.weights,
+            uav0: scenario.uav0,
+            ugv_speed0: scenario.ugv_speed0,
+            dt: scenario.dt,
+            steps: scenario.steps(k_aggr),
+            x0,
+        })
+    }
+
+    /// Number of knots `N + 1`.
+    pub fn knots(&self) -> usize {
+        self.steps + 1
+    }
+
+    /// Time of knot `k` [s].
+    pub fn time(&self, k: usize) -> f64 {
+        k as f64 * self.dt
+    }
+
+    /// The knot kind of knot `k`.
+    pub fn kind(&self, k: usize) -> KnotKind {
+        if k == 0 {
+            KnotKind::First
+        } else if k >= self.steps {
+            KnotKind::Terminal
+        } else {
+            KnotKind::Interior
+        }
+    }
+
+    /// Desired state and input at knot time `t` [s] (SPEC 7).
+    pub fn desired(&self, t: f64) -> (State, Input) {
+        let (x, u) = desired(&self.model, &self.descent, t);
+        (State::from(x), Input::from(u))
+    }
+
+    /// Tracking cost term at a knot, generic: `dt l_k` (SPEC 9) for knots
+    /// before `N`, and the terminal `m(x_N)` at `N`. `(xd, ud)` is the desired
+    /// state and input of the knot.
+    pub fn tracking<S: Scalar>(
+        &self,
+        kind: KnotKind,
+        x: &[S; NX],
+        u: &[S; NU],
+        xd: &State,
+        ud: &Input,
+    ) -> S {
+        let w = &self.weights;
+        let mut acc = S::cst(0.0);
+        match kind {
+            KnotKind::Terminal => {
+                for i in 0..NX {
+                    acc = acc + (x[i] - xd[i]).sq() * (0.5 * w.p1[i]);
+                }
+            }
+            _ => {
+                for i in 0..NX {
+                    acc = acc + (x[i] - xd[i]).sq() * (0.5 * w.q[i] * self.dt);
+                }
+                for i in 0..NU {
+                    acc = acc + (u[i] - ud[i]).sq() * (0.5 * w.r[i] * self.dt);
+                }
+            }
+        }
+        acc
+    }
+
+    /// Margins `z_j = -c_j` of the constraints that apply at a knot of `kind`
+    /// (reshaped where flagged), generic; non-applying ones are `None`.
+    pub fn margins<S: Scalar>(
+        &self,
+        kind: KnotKind,
+        x: &[S; NX],
+        u: &[S; NU],
+        kappa: f64,
+    ) -> [Option<S>; NC] {
+        let c = scaled(&self.model, &self.limits, x, u);
+        core::array::from_fn(|j| {
+            let info = CONSTRAINTS[j];
+            if kind.applies(info.involves_input) {
+                let z = -c[j];
+                Some(if info.reshape { reshape(z, kappa) } else { z })
+            } else {
+                None
+            }
+        })
+    }
+
+    /// Barrier term `dt sum_j eps_j beta_delta_j(z_j)` at a knot, generic.
+    pub fn barrier<S: Scalar>(
+        &self,
+        kind: KnotKind,
+        x: &[S; NX],
+        u: &[S; NU],
+        b: &BarrierParams,
+        mask: u32,
+    ) -> S {
+        let mut acc = S::cst(0.0);
+        for (j, z) in self.margins(kind, x, u, b.kappa).into_iter().enumerate() {
+            if let Some(z) = z {
+                let (v, d1, d2) = b.evaluate(j, mask, z.re());
+                acc = acc + z.chain(v, d1, d2);
+            }
+        }
+        acc * self.dt
+    }
+
+    /// Gradient and Hessian over `(x, u)` of the knot's total cost (tracking
+    /// plus barrier). With `gauss_newton`, the barrier Hessian keeps only
+    /// `beta'' grad z grad z^T` (positive semidefinite), the first-order
+    /// direction of SPEC 9 step 3.
+    pub fn cost_derivatives(
+        &self,
+        kind: KnotKind,
+        x: &State,
+        u: &Input,
+        xd: &State,
+        ud: &Input,
+        b: &BarrierParams,
+        mask: u32,
+        gauss_newton: bool,
+    ) -> ([f64; NXU], HessXU) {
+        let w = &self.weights;
+        let mut g = [0.0; NXU];
+        let mut h = HessXU::zeros();
+        match kind {
+            KnotKind::Terminal => {
+                for i in 0..NX {
+                    g[i] = w.p1[i] * (x[i] - xd[i]);
+                    h[(i, i)] = w.p1[i];
+                }
+            }
+            _ => {
+                for i in 0..NX {
+                    g[i] = w.q[i] * self.dt * (x[i] - xd[i]);
+                    h[(i, i)] = w.q[i] * self.dt;
+                }
+                for i in 0..NU {
+                    g[NX + i] = w.r[i] * self.dt * (u[i] - ud[i]);
+                    h[(NX + i, NX + i)] = w.r[i] * self.dt;
+                }
+            }
+        }
+        let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+        let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+        for (j, z) in self
+            .margins(kind, &xs, &us, b.kappa)
+            .into_iter()
+            .enumerate()
+        {
+            let Some(z) = z else { continue };
+            let scale = self.dt;
+            let (_, d1, d2) = b.evaluate(j, mask, z.v);
+            for r in 0..NXU {
+                g[r] += scale * d1 * z.g[r];
+                for c in r..NXU {
+                    let mut v = d2 * z.g[r] * z.g[c];
+                    if !gauss_newton {
+                        v += d1 * z.h[r][c];
+                    }
+                    h[(r, c)] += scale * v;
+                }
+            }
+        }
+        for r in 0..NXU {
+            for c in 0..r {
+                h[(r, c)] = h[(c, r)];
+            }
+        }
+        (g, h)
+    }
+}

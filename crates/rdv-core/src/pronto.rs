@@ -1,0 +1,887 @@
+//! The projection-operator Newton method (PRONTO, Hauser 2002) in its
+//! discrete-time form with the relaxed-barrier continuation of Hauser and
+//! Saccon 2006 (SPEC 9).
+//!
+//! Types follow the problem / settings / workspace / result split:
+//! [`Problem`](crate::problem::Problem) defines what is solved, [`Settings`]
+//! how, [`Workspace`] holds all memory (provided by the caller, sized by the
+//! number of knots), and [`Outcome`] reports the result; the trajectory
+//! itself stays in the workspace. The solver never allocates, never panics,
+//! and always returns a [`Status`].
+#![deny(clippy::indexing_slicing)]
+
+use crate::constraints::NC;
+use crate::initial::{initial_inputs, roll};
+use crate::model::{NU, NX};
+use crate::problem::{BarrierParams, KnotKind, Problem};
+use crate::rk4::{step, step_hessian, step_jacobian, HessXU, Input, JacU, JacX, State};
+use nalgebra::{SMatrix, SVector};
+
+/// A `4 x 9` gain.
+pub type Gain = SMatrix<f64, NU, NX>;
+
+/// Solver settings (SPEC 9). Defaults serve both scenarios and every `k_aggr`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Iteration budget (Newton iterations over all stages).
+    pub max_iterations: usize,
+    /// Wall-clock budget [s], read through [`Environment::now`]; infinite: none.
+    pub max_time: f64,
+    /// Stop the last stage when the Newton decrement `-Dh zeta` is below
+    /// `tolerance * max(1, |h|)`.
+    pub tolerance: f64,
+    /// The same, for the intermediate stages.
+    pub stage_tolerance: f64,
+    /// Armijo sufficient-decrease constant `c`.
+    pub armijo_c: f64,
+    /// Armijo backtracking factor `beta`.
+    pub armijo_beta: f64,
+    /// Most backtracks per line search.
+    pub max_backtracks: usize,
+    /// Initial barrier weight `eps0`.
+    pub eps_initial: f64,
+    /// Final barrier weight.
+    pub eps_final: f64,
+    /// Barrier weight reduction per stage.
+    pub eps_factor: f64,
+    /// Initial relaxation `delta0`.
+    pub delta_initial: f64,
+    /// Relaxation reduction per stage.
+    pub delta_factor: f64,
+    /// Margin reshaping steepness `kappa` (docking constraint).
+    pub kappa: f64,
+    /// Largest pull `rho` of a violated constraint (elastic barrier), per
+    /// unit of scaled violation and second; see [`BarrierParams`].
+    pub violation_weight: f64,
+    /// Most extra stages at the final `eps` that shrink `delta` until it is
+    /// below every margin (SPEC 9, step 6).
+    pub max_refinements: usize,
+    /// Number of first (whole-solve) iterations taken first-order.
+    pub first_order_iterations: usize,
+    /// Start from the trajectory already in the workspace (projected onto the
+    /// dynamics from the new initial state) instead of SPEC 8's initial one.
+    pub warm_start: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 400,
+            max_time: f64::INFINITY,
+            tolerance: 1e-10,
+            stage_tolerance: 1e-6,
+            armijo_c: 0.4,
+            armijo_beta: 0.7,
+            max_backtracks: 25,
+            eps_initial: 1.0,
+            eps_final: 1e-5,
+            eps_factor: 0.1,
+            delta_initial: 0.5,
+            delta_factor: 0.1,
+            kappa: 1.0,
+            violation_weight: 20.0,
+            max_refinements: 8,
+            first_order_iterations: 3,
+            warm_start: false,
+        }
+    }
+}
+
+/// Where a numerical failure happened.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Evaluating the initial trajectory.
+    Initial,
+    /// Linearising the dynamics or computing the regulator.
+    Linearisation,
+    /// Computing the search direction.
+    Direction,
+    /// The line search.
+    LineSearch,
+}
+
+/// Solver status: what an onboard caller acts on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// The last barrier stage met its tolerance.
+    Converged,
+    /// The iteration budget ran out; the best trajectory so far is returned.
+    IterationLimit,
+    /// The wall-clock budget ran out; the best trajectory so far is returned.
+    TimeLimit,
+    /// The line search found no decrease before the tolerance was met (the
+    /// trajectory is the last accepted one).
+    Stalled,
+    /// The workspace is too small or the settings are invalid: nothing was computed.
+    InvalidSetup(&'static str),
+    /// A non-finite number or a failed factorisation at `knot` in `phase`.
+    NumericalFailure {
+        /// Where.
+        phase: Phase,
+        /// Knot index.
+        knot: usize,
+    },
+}
+
+impl Status {
+    /// Short lowercase name (`converged`, `iteration_limit`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::IterationLimit => "iteration_limit",
+            Status::TimeLimit => "time_limit",
+            Status::Stalled => "stalled",
+            Status::InvalidSetup(_) => "invalid_setup",
+            Status::NumericalFailure { .. } => "numerical_failure",
+        }
+    }
+}
+
+/// One Newton iteration, as logged.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IterationRecord {
+    /// Iteration index over the whole solve (0-based).
+    pub iteration: usize,
+    /// Barrier stage (0-based).
+    pub stage: usize,
+    /// Barrier weight of the stage.
+    pub eps: f64,
+    /// Relaxation of the stage.
+    pub delta: f64,
+    /// Objective of SPEC 6 (barrier excluded) after the step.
+    pub cost: f64,
+    /// Barrier terms after the step.
+    pub barrier: f64,
+    /// Newton decrement `-Dh zeta` at the start of the iteration.
+    pub decrement: f64,
+    /// Accepted step length `gamma`.
+    pub step: f64,
+    /// Whether the direction was first-order (Gauss-Newton).
+    pub first_order: bool,
+    /// Worst scaled constraint value `max c_j` after the step (> 0: violated).
+    pub worst_violation: f64,
+    /// Seconds since the solve started (0 without a clock).
+    pub elapsed: f64,
+}
+
+/// What the solver needs from its caller: a clock and a progress sink.
+pub trait Environment {
+    /// Seconds since an arbitrary epoch, or `None` without a clock (then the
+    /// wall-clock budget is not enforced).
+    fn now(&mut self) -> Option<f64> {
+        None
+    }
+    /// Called after each accepted iteration.
+    fn iteration(&mut self, _record: &IterationRecord) {}
+}
+
+/// An environment with no clock and no progress output.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Silent;
+impl Environment for Silent {}
+
+/// Per-knot solver memory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Knot {
+    /// State of the current trajectory.
+    pub x: State,
+    /// Input of the current trajectory (unused at the last knot).
+    pub u: Input,
+    xd: State,
+    ud: Input,
+    a: JacX,
+    b: JacU,
+    k_reg: Gain,
+    k_lq: Gain,
+    k_ff: Input,
+    grad_x: State,
+    grad_u: Input,
+    z: State,
+    v: Input,
+    xt: State,
+    ut: Input,
+    mask: u32,
+}
+
+impl Default for Knot {
+    fn default() -> Self {
+        Self {
+            x: State::zeros(),
+            u: Input::zeros(),
+            xd: State::zeros(),
+            ud: Input::zeros(),
+            a: JacX::zeros(),
+            b: JacU::zeros(),
+            k_reg: Gain::zeros(),
+            k_lq: Gain::zeros(),
+            k_ff: Input::zeros(),
+            grad_x: State::zeros(),
+            grad_u: Input::zeros(),
+            z: State::zeros(),
+            v: Input::zeros(),
+            xt: State::zeros(),
+            ut: Input::zeros(),
+            mask: 0,
+        }
+    }
+}
+
+/// All memory the solver uses, provided by the caller: one [`Knot`] per
+/// knot (`N + 1`) and room for the iteration log.
+#[derive(Debug)]
+pub struct Workspace<'a> {
+    knots: &'a mut [Knot],
+    log: &'a mut [IterationRecord],
+    log_len: usize,
+    used: usize,
+}
+
+impl<'a> Workspace<'a> {
+    /// A workspace over caller memory: `knots` needs at least
+    /// `problem.knots()` entries; the log keeps the first `log.len()` iterations.
+    pub fn new(knots: &'a mut [Knot], log: &'a mut [IterationRecord]) -> Self {
+        Self {
+            knots,
+            log,
+            log_len: 0,
+            used: 0,
+        }
+    }
+
+    /// Bytes of solver memory per knot.
+    pub const fn bytes_per_knot() -> usize {
+        core::mem::size_of::<Knot>()
+    }
+
+    /// The knots of the last solve (`N + 1` of them).
+    pub fn knots(&self) -> &[Knot] {
+        self.knots.get(..self.used).unwrap_or(&[])
+    }
+
+    /// Mutable knots (all of the caller's memory), e.g. to seed a warm start.
+    pub fn knots_mut(&mut self) -> &mut [Knot] {
+        self.knots
+    }
+
+    /// The logged iterations of the last solve.
+    pub fn log(&self) -> &[IterationRecord] {
+        self.log.get(..self.log_len).unwrap_or(&[])
+    }
+
+    /// Shifts the stored trajectory `shift` knots earlier in time (for
+    /// receding-horizon replanning), holding the last state and input.
+    pub fn shift(&mut self, shift: usize) {
+        let n = self.knots.len();
+        if shift == 0 || n == 0 {
+            return;
+        }
+        for k in 0..n {
+            let src = (k + shift).min(n - 1);
+            if let Some(&kn) = self.knots.get(src) {
+                if let Some(dst) = self.knots.get_mut(k) {
+                    dst.x = kn.x;
+                    dst.u = kn.u;
+                }
+            }
+        }
+    }
+}
+
+/// The result of a solve (the trajectory is in the workspace).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// Status.
+    pub status: Status,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Barrier stages entered.
+    pub stages: usize,
+    /// SPEC 6 objective of the returned trajectory (barrier excluded).
+    pub cost: f64,
+    /// Barrier terms of the returned trajectory, in its last stage.
+    pub barrier: f64,
+    /// Last Newton decrement computed.
+    pub decrement: f64,
+    /// Final barrier weight.
+    pub eps: f64,
+    /// Final relaxation.
+    pub delta: f64,
+    /// Seconds the solve took (0 without a clock).
+    pub elapsed: f64,
+}
+
+struct Pronto<'p, 'w, 'e> {
+    p: &'p Problem,
+    knots: &'w mut [Knot],
+    env: &'e mut dyn Environment,
+    n: usize,
+}
+
+enum Direction {
+    Found { dh: f64 },
+    NotPositiveDefinite,
+    Failed(usize),
+}
+
+fn finite_state(v: &State) -> bool {
+    v.iter().all(|e| e.is_finite())
+}
+
+impl Pronto<'_, '_, '_> {
+    fn knot(&self, k: usize) -> Option<&Knot> {
+        self.knots.get(k)
+    }
+
+    /// Objective and barrier of the trial (`xt`, `ut`) or current trajectory.
+    fn evaluate(&self, bp: &BarrierParams, trial: bool) -> (f64, f64) {
+        let (mut cost, mut bar) = (0.0, 0.0);
+        for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
+            let (x, u) = if trial { (kn.xt, kn.ut) } else { (kn.x, kn.u) };
+            let kind = self.p.kind(k);
+            let xa: [f64; NX] = x.into();
+            let ua: [f64; NU] = u.into();
+            cost += self.p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud);
+            bar += self.p.barrier(kind, &xa, &ua, bp, kn.mask);
+        }
+        (cost, bar)
+    }
+
+    /// Linearises the dynamics along the current trajectory and computes the
+    /// regulator `K` of the projection operator (SPEC 9, step 1).
+    fn linearise(&mut self) -> Result<(), usize> {
+        let (p, n) = (self.p, self.n);
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n) {
+            let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
+            if !(a.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite())) {
+                return Err(k);
+            }
+            kn.a = a;
+            kn.b = b;
+        }
+        let w = &p.weights;
+        let mut pm = JacX::from_diagonal(&SVector::from(w.p_reg));
+        let q = JacX::from_diagonal(&SVector::from(w.q_reg.map(|v| v * p.dt)));
+        let r = SMatrix::<f64, NU, NU>::from_diagonal(&SVector::from(w.r_reg.map(|v| v * p.dt)));
+        for k in (0..n).rev() {
+            let Some(kn) = self.knots.get_mut(k) else {
+                return Err(k);
+            };
+            let bt_p = kn.b.transpose() * pm;
+            let s = r + bt_p * kn.b;
+            let Some(chol) = s.cholesky() else {
+                return Err(k);
+            };
+            let gain = chol.solve(&(bt_p * kn.a));
+            let acl = kn.a - kn.b * gain;
+            pm = q + kn.a.transpose() * pm * acl;
+            pm = 0.5 * (pm + pm.transpose());
+            if !pm.iter().all(|v| v.is_finite()) {
+                return Err(k);
+            }
+            kn.k_reg = gain;
+        }
+        Ok(())
+    }
+
+    /// Search direction by the backward Riccati sweep and forward pass
+    /// (SPEC 9, steps 2-3); second-order unless `first_order`.
+    fn direction(&mut self, bp: &BarrierParams, first_order: bool) -> Direction {
+        let (p, n) = (self.p, self.n);
+        let Some(last) = self.knot(n).copied() else {
+            return Direction::Failed(n);
+        };
+        let dummy = Input::zeros();
+        let (g, h) = p.cost_derivatives(
+            KnotKind::Terminal,
+            &last.x,
+            &dummy,
+            &last.xd,
+            &last.ud,
+            bp,
+            last.mask,
+            first_order,
+        );
+        let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
+        let mut pm: JacX = h.fixed_view::<NX, NX>(0, 0).into_owned();
+        let mut pv = gx;
+        let mut lambda = gx;
+        if let Some(kn) = self.knots.get_mut(n) {
+            kn.grad_x = gx;
+        }
+        for k in (0..n).rev() {
+            let kind = p.kind(k);
+            let Some(kn) = self.knots.get_mut(k) else {
+                return Direction::Failed(k);
+            };
+            let (g, hl) =
+                p.cost_derivatives(kind, &kn.x, &kn.u, &kn.xd, &kn.ud, bp, kn.mask, first_order);
+            let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
+            let gu = Input::from_fn(|i, _| g.get(NX + i).copied().unwrap_or(0.0));
+            let w: HessXU = if first_order {
+                hl
+            } else {
+                let (_, _, _, hf) = step_hessian(&p.model, &kn.x, &kn.u, p.dt, &lambda);
+                hl + hf
+            };
+            let (a, b) = (kn.a, kn.b);
+            let wxx = w.fixed_view::<NX, NX>(0, 0);
+            let wux = w.fixed_view::<NU, NX>(NX, 0);
+            let wuu = w.fixed_view::<NU, NU>(NX, NX);
+            let bt_p = b.transpose() * pm;
+            let quu = wuu + bt_p * b;
+            let qux = wux + bt_p * a;
+            let qxx = wxx + a.transpose() * pm * a;
+            let qx = gx + a.transpose() * pv;
+            let qu = gu + b.transpose() * pv;
+            let Some(chol) = quu.cholesky() else {
+                return Direction::NotPositiveDefinite;
+            };
+            let k_lq = chol.solve(&qux);
+            let k_ff = chol.solve(&qu);
+            pm = qxx - qux.transpose() * k_lq;
+            pm = 0.5 * (pm + pm.transpose());
+            pv = qx - qux.transpose() * k_ff;
+            // closed-loop costate of the projection (SPEC 9, step 2)
+            lambda = (a - b * kn.k_reg).transpose() * lambda + gx - kn.k_reg.transpose() * gu;
+            if !(finite_state(&lambda) && finite_state(&pv) && pm.iter().all(|v| v.is_finite())) {
+                return Direction::Failed(k);
+            }
+            kn.k_lq = k_lq;
+            kn.k_ff = k_ff;
+            kn.grad_x = gx;
+            kn.grad_u = gu;
+        }
+        // forward pass
+        let mut z = State::zeros();
+        let mut dh = 0.0;
+        for kn in self.knots.iter_mut().take(n) {
+            let v = -(kn.k_lq * z) - kn.k_ff;
+            kn.z = z;
+            kn.v = v;
+            dh += kn.grad_x.dot(&z) + kn.grad_u.dot(&v);
+            z = kn.a * z + kn.b * v;
+        }
+        if let Some(kn) = self.knots.get_mut(n) {
+            kn.z = z;
+            kn.v = Input::zeros();
+            dh += kn.grad_x.dot(&z);
+        }
+        if dh.is_finite() {
+            Direction::Found { dh }
+        } else {
+            Direction::Failed(0)
+        }
+    }
+
+    /// The projection `P(x + gamma z, u + gamma v)` into the trial arrays
+    /// (SPEC 9, step 1); `false` if it leaves the finite numbers.
+    fn project(&mut self, gamma: f64) -> bool {
+        let (p, n) = (self.p, self.n);
+        let mut x = p.x0;
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
+            kn.xt = x;
+            if k == n {
+                kn.ut = kn.u;
+                break;
+            }
+            let alpha = kn.x + kn.z * gamma;
+            let mu = kn.u + kn.v * gamma;
+            let u = mu - kn.k_reg * (x - alpha);
+            kn.ut = u;
+            x = step(&p.model, &x, &u, p.dt);
+            if !finite_state(&x) {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn accept(&mut self) {
+        for kn in self.knots.iter_mut().take(self.n + 1) {
+            kn.x = kn.xt;
+            kn.u = kn.ut;
+        }
+    }
+
+    /// Smallest margin over the constraints not in violation mode.
+    fn smallest_margin(&self, kappa: f64) -> f64 {
+        let mut least = f64::INFINITY;
+        for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
+            let xa: [f64; NX] = kn.x.into();
+            let ua: [f64; NU] = kn.u.into();
+            for (j, z) in self
+                .p
+                .margins(self.p.kind(k), &xa, &ua, kappa)
+                .into_iter()
+                .enumerate()
+            {
+                if let Some(z) = z {
+                    if kn.mask & (1 << j) == 0 {
+                        least = least.min(z);
+                    }
+                }
+            }
+        }
+        least
+    }
+
+    /// Worst scaled constraint value over the applicable knots.
+    fn worst_violation(&self, kappa: f64) -> f64 {
+        let mut worst = f64::NEG_INFINITY;
+        for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
+            let xa: [f64; NX] = kn.x.into();
+            let ua: [f64; NU] = kn.u.into();
+            for z in self
+                .p
+                .margins(self.p.kind(k), &xa, &ua, kappa)
+                .into_iter()
+                .flatten()
+            {
+                worst = worst.max(-z);
+            }
+        }
+        worst
+    }
+
+    /// Marks, knot by knot, the constraints violated now (violation mode;
+    /// marks are kept for the rest of the solve so the barrier does not flip).
+    fn mark_violations(&mut self, kappa: f64) {
+        let p = self.p;
+        for (k, kn) in self.knots.iter_mut().enumerate().take(self.n + 1) {
+            let xa: [f64; NX] = kn.x.into();
+            let ua: [f64; NU] = kn.u.into();
+            let mut mask = kn.mask;
+            for (j, z) in p
+                .margins(p.kind(k), &xa, &ua, kappa)
+                .into_iter()
+                .enumerate()
+            {
+                if let Some(z) = z {
+                    if z < 0.0 {
+                        mask |= 1 << j;
+                    }
+                }
+            }
+            kn.mask = mask;
+        }
+    }
+}
+
+const _: () = assert!(NC <= 32, "violation masks are u32");
+
+/// Solves `problem` with `settings` in `workspace`, reading the clock and
+/// reporting progress through `env` (SPEC 9).
+///
+/// Starts from SPEC 8's initial trajectory, or with `settings.warm_start`
+/// from the trajectory in the workspace. On return the workspace holds the
+/// best trajectory found, whatever the status.
+pub fn solve(
+    problem: &Problem,
+    settings: &Settings,
+    workspace: &mut Workspace<'_>,
+    env: &mut dyn Environment,
+) -> Outcome {
+    let t0 = env.now();
+    let mut out = Outcome {
+        status: Status::Converged,
+        iterations: 0,
+        stages: 0,
+        cost: f64::NAN,
+        barrier: f64::NAN,
+        decrement: f64::NAN,
+        eps: settings.eps_initial,
+        delta: settings.delta_initial,
+        elapsed: 0.0,
+    };
+    let n = problem.steps;
+    if workspace.knots.len() < n + 1 {
+        out.status = Status::InvalidSetup("workspace has fewer knots than the problem");
+        return out;
+    }
+    let s = settings;
+    let valid = s.max_iterations > 0
+        && s.tolerance.is_finite()
+        && s.tolerance > 0.0
+        && s.stage_tolerance.is_finite()
+        && s.stage_tolerance > 0.0
+        && s.armijo_c > 0.0
+        && s.armijo_c < 0.5
+        && s.armijo_beta > 0.0
+        && s.armijo_beta < 1.0
+        && s.eps_initial.is_finite()
+        && s.eps_final > 0.0
+        && s.eps_final <= s.eps_initial
+        && s.eps_factor > 0.0
+        && s.eps_factor < 1.0
+        && s.delta_initial.is_finite()
+        && s.delta_initial > 0.0
+        && s.delta_factor > 0.0
+        && s.delta_factor <= 1.0
+        && s.kappa.is_finite()
+        && s.kappa > 0.0
+        && s.violation_weight.is_finite()
+        && s.violation_weight > 0.0
+        && !s.max_time.is_nan();
+    if !valid {
+        out.status = Status::InvalidSetup("settings out of range");
+        return out;
+    }
+    workspace.used = n + 1;
+    workspace.log_len = 0;
+    let Workspace {
+        knots,
+        log,
+        log_len,
+        ..
+    } = workspace;
+    let mut solver = Pronto {
+        p: problem,
+        knots,
+        env,
+        n,
+    };
+    let elapsed = |env: &mut dyn Environment| match (t0, env.now()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+
+    // desired curve, violation masks, and the starting curve
+    for (k, kn) in solver.knots.iter_mut().enumerate().take(n + 1) {
+        let (xd, ud) = problem.desired(problem.time(k));
+        kn.xd = xd;
+        kn.ud = ud;
+        kn.mask = 0;
+    }
+    let mut bp = BarrierParams {
+        eps: s.eps_initial,
+        delta: s.delta_initial,
+        kappa: s.kappa,
+        rho: s.violation_weight,
+    };
+    if s.warm_start {
+        // project the stored curve onto the dynamics from the new x0
+        if solver.linearise().is_err() {
+            // the stored curve is unusable: fall back to a cold start
+            cold_start(&mut solver);
+        } else {
+            for kn in solver.knots.iter_mut().take(n + 1) {
+                kn.z = State::zeros();
+                kn.v = Input::zeros();
+            }
+            if solver.project(0.0) {
+                solver.accept();
+            } else {
+                cold_start(&mut solver);
+            }
+        }
+    } else {
+        cold_start(&mut solver);
+    }
+    let (mut cost, mut bar) = solver.evaluate(&bp, false);
+    if !(cost.is_finite() && bar.is_finite()) {
+        out.status = Status::NumericalFailure {
+            phase: Phase::Initial,
+            knot: 0,
+        };
+        return out;
+    }
+
+    let mut iteration = 0usize;
+    let mut stage = 0usize;
+    let mut refinements = 0usize;
+    'stages: loop {
+        let last_stage = bp.eps <= s.eps_final * (1.0 + 1e-12);
+        let tol = if last_stage {
+            s.tolerance
+        } else {
+            s.stage_tolerance
+        };
+        out.stages = stage + 1;
+        loop {
+            if let Err(k) = solver.linearise() {
+                out.status = Status::NumericalFailure {
+                    phase: Phase::Linearisation,
+                    knot: k,
+                };
+                break 'stages;
+            }
+            let mut first_order = iteration < s.first_order_iterations;
+            let mut dir = solver.direction(&bp, first_order);
+            if matches!(dir, Direction::NotPositiveDefinite)
+                || matches!(dir, Direction::Found { dh } if dh >= 0.0 && !first_order)
+            {
+                first_order = true;
+                dir = solver.direction(&bp, true);
+            }
+            let dh = match dir {
+                Direction::Found { dh } => dh,
+                Direction::NotPositiveDefinite => {
+                    out.status = Status::NumericalFailure {
+                        phase: Phase::Direction,
+                        knot: 0,
+                    };
+                    break 'stages;
+                }
+                Direction::Failed(k) => {
+                    out.status = Status::NumericalFailure {
+                        phase: Phase::Direction,
+                        knot: k,
+                    };
+                    break 'stages;
+                }
+            };
+            let decrement = -dh;
+            out.decrement = decrement;
+            let total = cost + bar;
+            if decrement <= tol * total.abs().max(1.0) {
+                break;
+            }
+            if iteration >= s.max_iterations {
+                out.status = Status::IterationLimit;
+                break 'stages;
+            }
+            if elapsed(solver.env) > s.max_time {
+                out.status = Status::TimeLimit;
+                break 'stages;
+            }
+            // Armijo line search on h(P(xi + gamma zeta)) (SPEC 9, step 4)
+            let mut gamma = 1.0;
+            let mut accepted = None;
+            for _ in 0..=s.max_backtracks {
+                if solver.project(gamma) {
+                    let (c, b) = solver.evaluate(&bp, true);
+                    let trial = c + b;
+                    if trial.is_finite() && trial <= total + s.armijo_c * gamma * dh {
+                        accepted = Some((c, b));
+                        break;
+                    }
+                }
+                gamma *= s.armijo_beta;
+            }
+            let Some((c, b)) = accepted else {
+                // no decrease at round-off level: the stage is as good as it gets
+                if last_stage {
+                    out.status = Status::Stalled;
+                    break 'stages;
+                }
+                break;
+            };
+            solver.accept();
+            cost = c;
+            bar = b;
+            let rec = IterationRecord {
+                iteration,
+                stage,
+                eps: bp.eps,
+                delta: bp.delta,
+                cost,
+                barrier: bar,
+                decrement,
+                step: gamma,
+                first_order,
+                worst_violation: solver.worst_violation(s.kappa),
+                elapsed: elapsed(solver.env),
+            };
+            if let Some(slot) = log.get_mut(*log_len) {
+                *slot = rec;
+                *log_len += 1;
+            }
+            solver.env.iteration(&rec);
+            iteration += 1;
+        }
+        if last_stage {
+            // SPEC 9 step 6: done once delta is below every margin, so the
+            // result is an interior point of the log barrier
+            let least = solver.smallest_margin(s.kappa);
+            if least > bp.delta || refinements >= s.max_refinements {
+                out.status = Status::Converged;
+                break;
+            }
+            refinements += 1;
+        } else {
+            bp.eps = (bp.eps * s.eps_factor).max(s.eps_final);
+        }
+        // next stage: shrink delta (and eps); constraints still violated
+        // switch to the elastic barrier (see BarrierParams)
+        stage += 1;
+        bp.delta *= s.delta_factor;
+        solver.mark_violations(s.kappa);
+        let (c, b) = solver.evaluate(&bp, false);
+        cost = c;
+        bar = b;
+    }
+    out.iterations = iteration;
+    out.cost = cost;
+    out.barrier = bar;
+    out.eps = bp.eps;
+    out.delta = bp.delta;
+    out.elapsed = elapsed(solver.env);
+    out
+}
+
+/// SPEC 8's initial trajectory into the workspace.
+fn cold_start(solver: &mut Pronto<'_, '_, '_>) {
+    let p = solver.p;
+    let u0 = initial_inputs(&p.model, &p.uav0);
+    let knots = &mut *solver.knots;
+    roll(&p.model, &p.x0, &u0, p.dt, solver.n, |k, x, u| {
+        if let Some(kn) = knots.get_mut(k) {
+            kn.x = *x;
+            kn.u = *u;
+        }
+    });
+}
+
+#[cfg(test)]
+#[allow(clippy::indexing_slicing, clippy::unwrap_used)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::scenario::Scenario;
+    use std::vec;
+
+    /// At a converged-ish point, the directional derivative and curvature
+    /// of `g(gamma) = h(P(xi + gamma zeta))` match the LQ model's.
+    #[test]
+    fn newton_model_matches_finite_differences() {
+        let sc = Scenario::straight();
+        let p = Problem::new(&sc, 0.5).unwrap();
+        let mut knots = vec![Knot::default(); p.knots()];
+        let mut log = vec![IterationRecord::default(); 10];
+        let settings = Settings {
+            eps_final: 1e-2,
+            ..Settings::default()
+        };
+        let mut ws = Workspace::new(&mut knots, &mut log);
+        let _ = solve(&p, &settings, &mut ws, &mut Silent);
+        let mut env = Silent;
+        let mut solver = Pronto {
+            p: &p,
+            knots: ws.knots,
+            env: &mut env,
+            n: p.steps,
+        };
+        let bp = BarrierParams {
+            eps: 1e-3,
+            delta: 0.5e-3,
+            kappa: 1.0,
+            rho: 20.0,
+        };
+        solver.linearise().unwrap();
+        let Direction::Found { dh } = solver.direction(&bp, false) else {
+            panic!()
+        };
+        let g = |s: &mut Pronto, gamma: f64| {
+            assert!(s.project(gamma));
+            let (c, b) = s.evaluate(&bp, true);
+            c + b
+        };
+        let h = 1e-4;
+        let (gp, g0, gm) = (g(&mut solver, h), g(&mut solver, 0.0), g(&mut solver, -h));
+        let d1 = (gp - gm) / (2.0 * h);
+        let d2 = (gp - 2.0 * g0 + gm) / (h * h);
+        std::eprintln!("dh {dh:e} fd {d1:e}; curvature -dh {:e} fd {d2:e}", -dh);
+        assert!((d1 - dh).abs() < 1e-5 * dh.abs(), "{d1} vs {dh}");
+        assert!((d2 + dh).abs() < 1e-3 * dh.abs(), "{d2} vs {}", -dh);
+    }
+}

@@ -1,0 +1,155 @@
+//! What a trajectory achieved: rendezvous time and errors (SPEC 7), and the
+//! constraint report (which constraints are violated or active, where and by
+//! how much, in physical units).
+#![deny(clippy::indexing_slicing)]
+
+use crate::constraints::{physical_violation, scaled, CONSTRAINTS, NC};
+use crate::model::{state, NU, NX};
+use crate::problem::Problem;
+use crate::pronto::Knot;
+
+/// Height error above which the UAV counts as landed [m] (SPEC 7: `e_z >= -0.1 m`).
+pub const RENDEZVOUS_HEIGHT: f64 = -0.1;
+
+/// Scaled distance to a bound within which a constraint counts as active.
+pub const ACTIVE_THRESHOLD: f64 = 1e-3;
+
+/// The rendezvous (SPEC 7): first time after `t_m` with `e_z >= -0.1 m`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rendezvous {
+    /// Time since `t_m` [s].
+    pub time: f64,
+    /// Longitudinal error `e_x` at that instant [m].
+    pub e_x: f64,
+    /// Lateral error `e_y` [m].
+    pub e_y: f64,
+    /// Course error `e_chi` [rad].
+    pub e_chi: f64,
+    /// Speed error `e_v` [m/s].
+    pub e_v: f64,
+}
+
+/// Finds the rendezvous on the trajectory `knots` (linear interpolation
+/// between the two knots around the crossing).
+pub fn rendezvous(problem: &Problem, knots: &[Knot]) -> Option<Rendezvous> {
+    let t_m = problem.descent.spec.t_m;
+    let mut prev: Option<(f64, &Knot)> = None;
+    for (k, kn) in knots.iter().enumerate() {
+        let t = problem.time(k);
+        if t > t_m {
+            let ez = kn.x[state::EZ];
+            if ez >= RENDEZVOUS_HEIGHT {
+                let (w, a) = match prev {
+                    Some((tp, pk)) if pk.x[state::EZ] < RENDEZVOUS_HEIGHT && tp >= t_m => {
+                        let ep = pk.x[state::EZ];
+                        ((RENDEZVOUS_HEIGHT - ep) / (ez - ep), pk)
+                    }
+                    _ => (1.0, kn),
+                };
+                let lerp = |i: usize| a.x[i] + w * (kn.x[i] - a.x[i]);
+                let ta = t - problem.dt * (1.0 - w);
+                return Some(Rendezvous {
+                    time: ta - t_m,
+                    e_x: lerp(state::EX),
+                    e_y: lerp(state::EY),
+                    e_chi: lerp(state::ECHI),
+                    e_v: lerp(state::EV),
+                });
+            }
+        }
+        prev = Some((t, kn));
+    }
+    None
+}
+
+/// How one scalar constraint fared over the trajectory.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ConstraintStats {
+    /// Worst violation in the constraint's physical unit (0: satisfied everywhere).
+    pub worst_violation: f64,
+    /// Knot of the worst violation.
+    pub worst_knot: usize,
+    /// Knots where it is violated.
+    pub violated_knots: usize,
+    /// First violated knot.
+    pub first_violated: usize,
+    /// Last violated knot.
+    pub last_violated: usize,
+    /// Worst scaled value `max c_j` (> 0: violated).
+    pub worst_scaled: f64,
+    /// Knots where it is active (within [`ACTIVE_THRESHOLD`] of the bound, or beyond).
+    pub active_knots: usize,
+    /// Knots where it applies.
+    pub applicable_knots: usize,
+}
+
+/// The constraint report of a trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstraintReport {
+    /// Per scalar constraint, in the order of [`CONSTRAINTS`].
+    pub stats: [ConstraintStats; NC],
+}
+
+impl ConstraintReport {
+    /// Evaluates every constraint at every knot where it applies (SPEC 5).
+    pub fn new(problem: &Problem, knots: &[Knot]) -> Self {
+        let mut stats = [ConstraintStats {
+            worst_scaled: f64::NEG_INFINITY,
+            ..ConstraintStats::default()
+        }; NC];
+        for (k, kn) in knots.iter().enumerate() {
+            let kind = problem.kind(k);
+            let x: [f64; NX] = kn.x.into();
+            let u: [f64; NU] = kn.u.into();
+            let c = scaled(&problem.model, &problem.limits, &x, &u);
+            let v = physical_violation(&problem.model, &problem.limits, &x, &u);
+            for (j, st) in stats.iter_mut().enumerate() {
+                let (Some(info), Some(&cj), Some(&vj)) = (CONSTRAINTS.get(j), c.get(j), v.get(j))
+                else {
+                    continue;
+                };
+                if !kind.applies(info.involves_input) {
+                    continue;
+                }
+                st.applicable_knots += 1;
+                st.worst_scaled = st.worst_scaled.max(cj);
+                if cj > -ACTIVE_THRESHOLD || cj.is_nan() {
+                    st.active_knots += 1;
+                }
+                if cj > 0.0 || cj.is_nan() {
+                    if st.violated_knots == 0 {
+                        st.first_violated = k;
+                    }
+                    st.violated_knots += 1;
+                    st.last_violated = k;
+                    if vj > st.worst_violation || vj.is_nan() {
+                        st.worst_violation = vj;
+                        st.worst_knot = k;
+                    }
+                }
+            }
+        }
+        Self { stats }
+    }
+
+    /// Whether every constraint holds to `tol` (scaled) on every knot.
+    pub fn satisfied(&self, tol: f64) -> bool {
+        self.stats.iter().all(|s| s.worst_scaled <= tol)
+    }
+}
+
+/// Largest dynamics gap `max_k |x_{k+1} - F(x_k, u_k)|` of a stored trajectory.
+pub fn dynamics_gap(problem: &Problem, knots: &[Knot]) -> f64 {
+    let mut worst = 0.0f64;
+    for w in knots.windows(2) {
+        if let [a, b] = w {
+            let f = crate::rk4::step(&problem.model, &a.x, &a.u, problem.dt);
+            let gap = (b.x - f).amax();
+            if gap.is_nan() {
+                return f64::NAN;
+            }
+            worst = worst.max(gap);
+        }
+    }
+    worst
+}
