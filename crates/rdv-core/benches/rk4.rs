@@ -4,7 +4,7 @@
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rdv_core::rk4::{step, step_hessian, step_jacobian, Input, State};
+use rdv_core::rk4::{step, step_hessian, step_hessian_reference, step_jacobian, Input, State};
 use rdv_core::scenario::Scenario;
 use std::hint::black_box;
 
@@ -23,6 +23,9 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("step_hessian", |b| {
         b.iter(|| step_hessian(&model, black_box(&x), black_box(&u), dt, black_box(&lam)))
+    });
+    g.bench_function("step_hessian_full_dual", |b| {
+        b.iter(|| step_hessian_reference(&model, black_box(&x), black_box(&u), dt, black_box(&lam)))
     });
     g.finish();
 }

@@ -30,10 +30,35 @@ fn main() {
     let mut log = vec![IterationRecord::default(); 1000];
     let mut ws = Workspace::new(&mut knots, &mut log);
     let tol: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1e-10);
-    let settings = Settings {
+    let mut settings = Settings {
         tolerance: tol,
         ..Settings::default()
     };
+    let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
+    if let Some(v) = env("EPS0") {
+        settings.eps_initial = v;
+    }
+    if let Some(v) = env("FTS") {
+        settings.feasibility_tracking_scale = v;
+    }
+    if let Some(v) = env("RHO") {
+        settings.violation_weight = v;
+    }
+    if let Some(v) = env("MAXIT") {
+        settings.max_iterations = v as usize;
+    }
+    if let Some(v) = env("FEF") {
+        settings.feasibility_eps_final = v;
+    }
+    if let Some(v) = env("DELTA0") {
+        settings.delta_initial = v;
+    }
+    if let Some(v) = env("DF") {
+        settings.delta_factor = v;
+    }
+    if let Some(v) = env("EF") {
+        settings.eps_final = v;
+    }
     let out = solve(&p, &settings, &mut ws, &mut Env(Instant::now()));
     println!("{out:?}");
     let rep = rdv_core::solution::ConstraintReport::new(&p, ws.knots());

@@ -300,28 +300,30 @@ impl KnotKind {
     }
 }
 
-/// Barrier parameters of one continuation stage (SPEC 9, step 6).
+/// Parameters of one continuation stage (SPEC 9, step 6).
 ///
 /// Constraints are barred by SPEC 9's relaxed barrier of weight `eps` and
-/// relaxation `delta`, except those marked violated (a bit per constraint in
-/// a per-knot mask): constraints that were still violated at the start of a
-/// stage, such as the airspeed that turn90's initial state forces above
-/// `v_max`. Those get the [`elastic`](crate::barrier::elastic) barrier, whose
-/// pull is bounded by `rho`; see there for why.
+/// relaxation `delta`, except those marked violated in a knot's
+/// [`Relaxation`] mask during the solver's feasibility phase: those get the
+/// [`elastic`](crate::barrier::elastic) barrier, whose pull is bounded by
+/// `rho`; see there for why.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BarrierParams {
+pub struct StageParams {
     /// Barrier weight `eps`.
     pub eps: f64,
     /// Relaxation `delta` (0: pure log barrier).
     pub delta: f64,
     /// Margin reshaping steepness `kappa` for constraints flagged `reshape`.
     pub kappa: f64,
-    /// Largest pull of a violated constraint's elastic barrier, per unit of
+    /// Largest pull of a marked constraint's elastic barrier, per unit of
     /// scaled violation and second.
     pub rho: f64,
+    /// Multiplier of the tracking cost (1 for the problem itself; small in
+    /// the feasibility phase).
+    pub tracking_scale: f64,
 }
 
-impl BarrierParams {
+impl StageParams {
     /// Barrier value and first two derivatives in the margin `z` of
     /// constraint `j` under violation mask `mask`, weight included.
     pub fn evaluate(&self, j: usize, mask: u32, z: f64) -> (f64, f64, f64) {
@@ -332,6 +334,17 @@ impl BarrierParams {
             (self.eps * b, self.eps * d1, self.eps * d2)
         }
     }
+}
+
+/// How the constraints of one knot are relaxed while solving: which are in
+/// elastic mode (bit `j` of `mask`), and by how much each scaled bound is
+/// moved out (`c_j <= shift_j`) because the initial state forces its violation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Relaxation {
+    /// Constraints in elastic mode.
+    pub mask: u32,
+    /// Scaled bound shifts (0: the constraint as stated).
+    pub shift: [f64; NC],
 }
 
 impl Problem {
@@ -412,7 +425,7 @@ impl Problem {
         acc
     }
 
-    /// Margins `z_j = -c_j` of the constraints that apply at a knot of `kind`
+    /// Margins `z_j = -(c_j - shift_j)` of the constraints that apply at a knot of `kind`
     /// (reshaped where flagged), generic; non-applying ones are `None`.
     pub fn margins<S: Scalar>(
         &self,
@@ -420,12 +433,13 @@ impl Problem {
         x: &[S; NX],
         u: &[S; NU],
         kappa: f64,
+        shift: &[f64; NC],
     ) -> [Option<S>; NC] {
         let c = scaled(&self.model, &self.limits, x, u);
         core::array::from_fn(|j| {
             let info = CONSTRAINTS[j];
             if kind.applies(info.involves_input) {
-                let z = -c[j];
+                let z = -(c[j] - shift[j]);
                 Some(if info.reshape { reshape(z, kappa) } else { z })
             } else {
                 None
@@ -439,21 +453,25 @@ impl Problem {
         kind: KnotKind,
         x: &[S; NX],
         u: &[S; NU],
-        b: &BarrierParams,
-        mask: u32,
+        b: &StageParams,
+        rel: &Relaxation,
     ) -> S {
         let mut acc = S::cst(0.0);
-        for (j, z) in self.margins(kind, x, u, b.kappa).into_iter().enumerate() {
+        for (j, z) in self
+            .margins(kind, x, u, b.kappa, &rel.shift)
+            .into_iter()
+            .enumerate()
+        {
             if let Some(z) = z {
-                let (v, d1, d2) = b.evaluate(j, mask, z.re());
+                let (v, d1, d2) = b.evaluate(j, rel.mask, z.re());
                 acc = acc + z.chain(v, d1, d2);
             }
         }
         acc * self.dt
     }
 
-    /// Gradient and Hessian over `(x, u)` of the knot's total cost (tracking
-    /// plus barrier). With `gauss_newton`, the barrier Hessian keeps only
+    /// Gradient and Hessian over `(x, u)` of the knot's total cost (scaled
+    /// tracking plus barrier). With `gauss_newton`, the barrier Hessian keeps only
     /// `beta'' grad z grad z^T` (positive semidefinite), the first-order
     /// direction of SPEC 9 step 3.
     pub fn cost_derivatives(
@@ -463,41 +481,42 @@ impl Problem {
         u: &Input,
         xd: &State,
         ud: &Input,
-        b: &BarrierParams,
-        mask: u32,
+        b: &StageParams,
+        rel: &Relaxation,
         gauss_newton: bool,
     ) -> ([f64; NXU], HessXU) {
         let w = &self.weights;
+        let ts = b.tracking_scale;
         let mut g = [0.0; NXU];
         let mut h = HessXU::zeros();
         match kind {
             KnotKind::Terminal => {
                 for i in 0..NX {
-                    g[i] = w.p1[i] * (x[i] - xd[i]);
-                    h[(i, i)] = w.p1[i];
+                    g[i] = ts * w.p1[i] * (x[i] - xd[i]);
+                    h[(i, i)] = ts * w.p1[i];
                 }
             }
             _ => {
                 for i in 0..NX {
-                    g[i] = w.q[i] * self.dt * (x[i] - xd[i]);
-                    h[(i, i)] = w.q[i] * self.dt;
+                    g[i] = ts * w.q[i] * self.dt * (x[i] - xd[i]);
+                    h[(i, i)] = ts * w.q[i] * self.dt;
                 }
                 for i in 0..NU {
-                    g[NX + i] = w.r[i] * self.dt * (u[i] - ud[i]);
-                    h[(NX + i, NX + i)] = w.r[i] * self.dt;
+                    g[NX + i] = ts * w.r[i] * self.dt * (u[i] - ud[i]);
+                    h[(NX + i, NX + i)] = ts * w.r[i] * self.dt;
                 }
             }
         }
         let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
         let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
         for (j, z) in self
-            .margins(kind, &xs, &us, b.kappa)
+            .margins(kind, &xs, &us, b.kappa, &rel.shift)
             .into_iter()
             .enumerate()
         {
             let Some(z) = z else { continue };
             let scale = self.dt;
-            let (_, d1, d2) = b.evaluate(j, mask, z.v);
+            let (_, d1, d2) = b.evaluate(j, rel.mask, z.v);
             for r in 0..NXU {
                 g[r] += scale * d1 * z.g[r];
                 for c in r..NXU {

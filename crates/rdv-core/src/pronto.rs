@@ -10,10 +10,10 @@
 //! and always returns a [`Status`].
 #![deny(clippy::indexing_slicing)]
 
-use crate::constraints::NC;
+use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::initial::{initial_inputs, roll};
 use crate::model::{NU, NX};
-use crate::problem::{BarrierParams, KnotKind, Problem};
+use crate::problem::{KnotKind, Problem, Relaxation, StageParams};
 use crate::rk4::{step, step_hessian, step_jacobian, HessXU, Input, JacU, JacX, State};
 use nalgebra::{SMatrix, SVector};
 
@@ -51,8 +51,12 @@ pub struct Settings {
     /// Margin reshaping steepness `kappa` (docking constraint).
     pub kappa: f64,
     /// Largest pull `rho` of a violated constraint (elastic barrier), per
-    /// unit of scaled violation and second; see [`BarrierParams`].
+    /// unit of scaled violation and second; see [`StageParams`].
     pub violation_weight: f64,
+    /// Tracking-cost multiplier in the feasibility phase (see [`solve`]).
+    pub feasibility_tracking_scale: f64,
+    /// Final barrier weight of the feasibility phase.
+    pub feasibility_eps_final: f64,
     /// Most extra stages at the final `eps` that shrink `delta` until it is
     /// below every margin (SPEC 9, step 6).
     pub max_refinements: usize,
@@ -66,7 +70,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            max_iterations: 400,
+            max_iterations: 1500,
             max_time: f64::INFINITY,
             tolerance: 1e-10,
             stage_tolerance: 1e-6,
@@ -74,12 +78,14 @@ impl Default for Settings {
             armijo_beta: 0.7,
             max_backtracks: 25,
             eps_initial: 1.0,
-            eps_final: 1e-5,
+            eps_final: 1e-4,
             eps_factor: 0.1,
             delta_initial: 0.5,
-            delta_factor: 0.1,
+            delta_factor: 0.03,
             kappa: 1.0,
             violation_weight: 20.0,
+            feasibility_tracking_scale: 1e-3,
+            feasibility_eps_final: 1e-4,
             max_refinements: 8,
             first_order_iterations: 3,
             warm_start: false,
@@ -142,6 +148,8 @@ impl Status {
 pub struct IterationRecord {
     /// Iteration index over the whole solve (0-based).
     pub iteration: usize,
+    /// 1: feasibility phase; 2: optimisation.
+    pub phase: u8,
     /// Barrier stage (0-based).
     pub stage: usize,
     /// Barrier weight of the stage.
@@ -200,7 +208,7 @@ pub struct Knot {
     v: Input,
     xt: State,
     ut: Input,
-    mask: u32,
+    rel: Relaxation,
 }
 
 impl Default for Knot {
@@ -221,7 +229,7 @@ impl Default for Knot {
             v: Input::zeros(),
             xt: State::zeros(),
             ut: Input::zeros(),
-            mask: 0,
+            rel: Relaxation::default(),
         }
     }
 }
@@ -292,8 +300,10 @@ impl<'a> Workspace<'a> {
 pub struct Outcome {
     /// Status.
     pub status: Status,
-    /// Newton iterations taken.
+    /// Newton iterations taken (both phases).
     pub iterations: usize,
+    /// Of which in the feasibility phase.
+    pub feasibility_iterations: usize,
     /// Barrier stages entered.
     pub stages: usize,
     /// SPEC 6 objective of the returned trajectory (barrier excluded).
@@ -310,11 +320,20 @@ pub struct Outcome {
     pub elapsed: f64,
 }
 
+/// The solver's mutable state over one solve.
 struct Pronto<'p, 'w, 'e> {
     p: &'p Problem,
+    s: &'p Settings,
     knots: &'w mut [Knot],
+    log: &'w mut [IterationRecord],
+    log_len: usize,
     env: &'e mut dyn Environment,
+    t0: Option<f64>,
     n: usize,
+    iteration: usize,
+    stage: usize,
+    decrement: f64,
+    phase: u8,
 }
 
 enum Direction {
@@ -323,27 +342,56 @@ enum Direction {
     Failed(usize),
 }
 
+/// The kind of knot `k` on a grid of `n` steps.
+fn knot_kind(k: usize, n: usize) -> KnotKind {
+    if k == 0 {
+        KnotKind::First
+    } else if k >= n {
+        KnotKind::Terminal
+    } else {
+        KnotKind::Interior
+    }
+}
+
 fn finite_state(v: &State) -> bool {
     v.iter().all(|e| e.is_finite())
 }
 
+/// Objective and merit of a continuation stage.
+#[derive(Clone, Copy)]
+struct Value {
+    /// SPEC 6 objective (unscaled tracking).
+    cost: f64,
+    /// Barrier terms.
+    barrier: f64,
+    /// What the stage minimises: scaled tracking plus barrier.
+    merit: f64,
+}
+
 impl Pronto<'_, '_, '_> {
-    fn knot(&self, k: usize) -> Option<&Knot> {
-        self.knots.get(k)
+    fn elapsed(&mut self) -> f64 {
+        match (self.t0, self.env.now()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
     }
 
-    /// Objective and barrier of the trial (`xt`, `ut`) or current trajectory.
-    fn evaluate(&self, bp: &BarrierParams, trial: bool) -> (f64, f64) {
+    /// Objective, barrier and merit of the trial (`xt`, `ut`) or current trajectory.
+    fn evaluate(&self, sp: &StageParams, trial: bool) -> Value {
         let (mut cost, mut bar) = (0.0, 0.0);
         for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
             let (x, u) = if trial { (kn.xt, kn.ut) } else { (kn.x, kn.u) };
-            let kind = self.p.kind(k);
+            let kind = knot_kind(k, self.n);
             let xa: [f64; NX] = x.into();
             let ua: [f64; NU] = u.into();
             cost += self.p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud);
-            bar += self.p.barrier(kind, &xa, &ua, bp, kn.mask);
+            bar += self.p.barrier(kind, &xa, &ua, sp, &kn.rel);
         }
-        (cost, bar)
+        Value {
+            cost,
+            barrier: bar,
+            merit: sp.tracking_scale * cost + bar,
+        }
     }
 
     /// Linearises the dynamics along the current trajectory and computes the
@@ -385,20 +433,19 @@ impl Pronto<'_, '_, '_> {
 
     /// Search direction by the backward Riccati sweep and forward pass
     /// (SPEC 9, steps 2-3); second-order unless `first_order`.
-    fn direction(&mut self, bp: &BarrierParams, first_order: bool) -> Direction {
+    fn direction(&mut self, sp: &StageParams, first_order: bool) -> Direction {
         let (p, n) = (self.p, self.n);
-        let Some(last) = self.knot(n).copied() else {
+        let Some(last) = self.knots.get(n).copied() else {
             return Direction::Failed(n);
         };
-        let dummy = Input::zeros();
         let (g, h) = p.cost_derivatives(
             KnotKind::Terminal,
             &last.x,
-            &dummy,
+            &Input::zeros(),
             &last.xd,
             &last.ud,
-            bp,
-            last.mask,
+            sp,
+            &last.rel,
             first_order,
         );
         let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
@@ -409,14 +456,15 @@ impl Pronto<'_, '_, '_> {
             kn.grad_x = gx;
         }
         for k in (0..n).rev() {
-            let kind = p.kind(k);
+            let kind = knot_kind(k, n);
             let Some(kn) = self.knots.get_mut(k) else {
                 return Direction::Failed(k);
             };
             let (g, hl) =
-                p.cost_derivatives(kind, &kn.x, &kn.u, &kn.xd, &kn.ud, bp, kn.mask, first_order);
+                p.cost_derivatives(kind, &kn.x, &kn.u, &kn.xd, &kn.ud, sp, &kn.rel, first_order);
             let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
             let gu = Input::from_fn(|i, _| g.get(NX + i).copied().unwrap_or(0.0));
+            // W_k: Hessian of l plus the projection's second-order term (SPEC 9, step 3)
             let w: HessXU = if first_order {
                 hl
             } else {
@@ -451,7 +499,6 @@ impl Pronto<'_, '_, '_> {
             kn.grad_x = gx;
             kn.grad_u = gu;
         }
-        // forward pass
         let mut z = State::zeros();
         let mut dh = 0.0;
         for kn in self.knots.iter_mut().take(n) {
@@ -503,78 +550,285 @@ impl Pronto<'_, '_, '_> {
         }
     }
 
-    /// Smallest margin over the constraints not in violation mode.
-    fn smallest_margin(&self, kappa: f64) -> f64 {
-        let mut least = f64::INFINITY;
+    /// Calls `visit(knot, j, margin)` for every applicable constraint of the
+    /// current trajectory (margins against the shifted bounds).
+    fn for_each_margin(&self, mut visit: impl FnMut(&Knot, usize, usize, f64)) {
         for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
             let xa: [f64; NX] = kn.x.into();
             let ua: [f64; NU] = kn.u.into();
-            for (j, z) in self
-                .p
-                .margins(self.p.kind(k), &xa, &ua, kappa)
-                .into_iter()
-                .enumerate()
-            {
+            let margins =
+                self.p
+                    .margins(knot_kind(k, self.n), &xa, &ua, self.s.kappa, &kn.rel.shift);
+            for (j, z) in margins.into_iter().enumerate() {
                 if let Some(z) = z {
-                    if kn.mask & (1 << j) == 0 {
-                        least = least.min(z);
-                    }
+                    visit(kn, k, j, z);
                 }
             }
         }
+    }
+
+    /// Smallest margin over the constraints not in elastic mode.
+    fn smallest_margin(&self) -> f64 {
+        let mut least = f64::INFINITY;
+        self.for_each_margin(|kn, _, j, z| {
+            if kn.rel.mask & (1 << j) == 0 {
+                least = least.min(z);
+            }
+        });
         least
     }
 
     /// Worst scaled constraint value over the applicable knots.
-    fn worst_violation(&self, kappa: f64) -> f64 {
+    fn worst_violation(&self) -> f64 {
         let mut worst = f64::NEG_INFINITY;
-        for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
-            let xa: [f64; NX] = kn.x.into();
-            let ua: [f64; NU] = kn.u.into();
-            for z in self
-                .p
-                .margins(self.p.kind(k), &xa, &ua, kappa)
-                .into_iter()
-                .flatten()
-            {
-                worst = worst.max(-z);
-            }
-        }
+        self.for_each_margin(|_, _, _, z| worst = worst.max(-z));
         worst
     }
 
-    /// Marks, knot by knot, the constraints violated now (violation mode;
-    /// marks are kept for the rest of the solve so the barrier does not flip).
-    fn mark_violations(&mut self, kappa: f64) {
-        let p = self.p;
+    /// Marks the violated constraints as elastic (feasibility phase); marks
+    /// stay for the rest of the phase so the barrier does not flip.
+    fn mark_violations(&mut self) {
+        let (p, n) = (self.p, self.n);
+        let kappa = self.s.kappa;
         for (k, kn) in self.knots.iter_mut().enumerate().take(self.n + 1) {
             let xa: [f64; NX] = kn.x.into();
             let ua: [f64; NU] = kn.u.into();
-            let mut mask = kn.mask;
-            for (j, z) in p
-                .margins(p.kind(k), &xa, &ua, kappa)
-                .into_iter()
-                .enumerate()
-            {
-                if let Some(z) = z {
-                    if z < 0.0 {
-                        mask |= 1 << j;
-                    }
+            let margins = p.margins(knot_kind(k, n), &xa, &ua, kappa, &kn.rel.shift);
+            for (j, z) in margins.iter().enumerate() {
+                if matches!(z, Some(z) if *z < 0.0) {
+                    kn.rel.mask |= 1 << j;
                 }
             }
-            kn.mask = mask;
+        }
+    }
+
+    /// Whether a state constraint is violated at knot `k`.
+    fn violated_at(&self, k: usize) -> bool {
+        let Some(kn) = self.knots.get(k) else {
+            return false;
+        };
+        let xa: [f64; NX] = kn.x.into();
+        let ua: [f64; NU] = kn.u.into();
+        let margins = self
+            .p
+            .margins(KnotKind::Terminal, &xa, &ua, self.s.kappa, &kn.rel.shift);
+        margins.iter().any(|z| matches!(z, Some(z) if *z < 0.0))
+    }
+
+    /// Rolls `u` out from the state at knot `from` to the end of the grid.
+    fn roll_from(&mut self, from: usize, u: &Input) {
+        let (p, n) = (self.p, self.n);
+        let Some(start) = self.knots.get(from).map(|kn| kn.x) else {
+            return;
+        };
+        let tail = self.knots.get_mut(from..=n).unwrap_or(&mut []);
+        roll(&p.model, &start, u, p.dt, n - from, |k, x, uk| {
+            if let Some(kn) = tail.get_mut(k) {
+                kn.x = *x;
+                kn.u = *uk;
+            }
+        });
+    }
+
+    /// Ends the feasibility phase: each state constraint still violated (the
+    /// dynamics cannot avoid it from this initial state) gets its bound moved
+    /// out to just beyond its violation; input constraints are never moved
+    /// (they can always be met). Elastic mode ends.
+    fn shift_bounds(&mut self, window: usize) {
+        let p = self.p;
+        for kn in self.knots.iter_mut().take(window + 1) {
+            let xa: [f64; NX] = kn.x.into();
+            let ua: [f64; NU] = kn.u.into();
+            let c = scaled(&p.model, &p.limits, &xa, &ua);
+            let items = c
+                .iter()
+                .zip(kn.rel.shift.iter_mut())
+                .zip(CONSTRAINTS.iter());
+            for (j, ((cj, shift), info)) in items.enumerate() {
+                if kn.rel.mask & (1 << j) != 0 && *cj > 0.0 && !info.involves_input {
+                    // a margin the next phase's barrier can start from
+                    *shift = cj * (1.0 + SHIFT_MARGIN) + 1e-6;
+                }
+            }
+        }
+        for kn in self.knots.iter_mut() {
+            kn.rel.mask = 0;
+        }
+    }
+
+    /// One barrier continuation (SPEC 9, step 6): Newton iterations per
+    /// stage, `eps` and `delta` shrinking from `sp` down to `eps_final`, then
+    /// `delta` refined until it is below every margin. With `mark`, the
+    /// state constraints still violated after a stage turn elastic.
+    fn continuation(
+        &mut self,
+        sp: &mut StageParams,
+        eps_final: f64,
+        last_tolerance: f64,
+        mark: bool,
+    ) -> Result<Value, Status> {
+        let s = self.s;
+        let mut value = self.evaluate(sp, false);
+        if !value.merit.is_finite() {
+            return Err(Status::NumericalFailure {
+                phase: Phase::Initial,
+                knot: 0,
+            });
+        }
+        let mut refinements = 0usize;
+        loop {
+            let last_stage = sp.eps <= eps_final * (1.0 + 1e-12);
+            let tol = if last_stage {
+                last_tolerance
+            } else {
+                s.stage_tolerance
+            };
+            loop {
+                if let Err(k) = self.linearise() {
+                    return Err(Status::NumericalFailure {
+                        phase: Phase::Linearisation,
+                        knot: k,
+                    });
+                }
+                let mut first_order = self.iteration < s.first_order_iterations;
+                let mut dir = self.direction(sp, first_order);
+                let uphill = matches!(dir, Direction::Found { dh } if dh >= 0.0);
+                if !first_order && (uphill || matches!(dir, Direction::NotPositiveDefinite)) {
+                    first_order = true;
+                    dir = self.direction(sp, true);
+                }
+                let dh = match dir {
+                    Direction::Found { dh } => dh,
+                    Direction::NotPositiveDefinite => {
+                        return Err(Status::NumericalFailure {
+                            phase: Phase::Direction,
+                            knot: 0,
+                        })
+                    }
+                    Direction::Failed(k) => {
+                        return Err(Status::NumericalFailure {
+                            phase: Phase::Direction,
+                            knot: k,
+                        })
+                    }
+                };
+                let decrement = -dh;
+                self.decrement = decrement;
+                if decrement <= tol * value.merit.abs().max(1.0) {
+                    break;
+                }
+                if self.iteration >= s.max_iterations {
+                    return Err(Status::IterationLimit);
+                }
+                if self.elapsed() > s.max_time {
+                    return Err(Status::TimeLimit);
+                }
+                // Armijo line search on h(P(xi + gamma zeta)) (SPEC 9, step 4)
+                let mut gamma = 1.0;
+                let mut accepted = None;
+                for _ in 0..=s.max_backtracks {
+                    if self.project(gamma) {
+                        let trial = self.evaluate(sp, true);
+                        if trial.merit.is_finite()
+                            && trial.merit <= value.merit + s.armijo_c * gamma * dh
+                        {
+                            accepted = Some(trial);
+                            break;
+                        }
+                    }
+                    gamma *= s.armijo_beta;
+                }
+                let Some(trial) = accepted else {
+                    // no decrease left at round-off level
+                    if last_stage {
+                        return Err(Status::Stalled);
+                    }
+                    break;
+                };
+                self.accept();
+                value = trial;
+                let rec = IterationRecord {
+                    iteration: self.iteration,
+                    phase: self.phase,
+                    stage: self.stage,
+                    eps: sp.eps,
+                    delta: sp.delta,
+                    cost: value.cost,
+                    barrier: value.barrier,
+                    decrement,
+                    step: gamma,
+                    first_order,
+                    worst_violation: self.worst_violation(),
+                    elapsed: self.elapsed(),
+                };
+                if let Some(slot) = self.log.get_mut(self.log_len) {
+                    *slot = rec;
+                    self.log_len += 1;
+                }
+                self.env.iteration(&rec);
+                self.iteration += 1;
+            }
+            if last_stage {
+                if self.smallest_margin() > sp.delta || refinements >= s.max_refinements {
+                    return Ok(value);
+                }
+                refinements += 1;
+            } else {
+                sp.eps = (sp.eps * s.eps_factor).max(eps_final);
+            }
+            self.stage += 1;
+            sp.delta *= s.delta_factor;
+            if mark {
+                self.mark_violations();
+            }
+            value = self.evaluate(sp, false);
         }
     }
 }
 
+/// Initial length of the feasibility phase's window \[s\].
+const FEASIBILITY_WINDOW: f64 = 10.0;
+
+/// Relative extra room given to a bound the initial state forces into
+/// violation, beyond the least violation the feasibility phase found.
+const SHIFT_MARGIN: f64 = 0.01;
+
 const _: () = assert!(NC <= 32, "violation masks are u32");
+
+fn settings_valid(s: &Settings) -> bool {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    s.max_iterations > 0
+        && pos(s.tolerance)
+        && pos(s.stage_tolerance)
+        && s.armijo_c > 0.0
+        && s.armijo_c < 0.5
+        && s.armijo_beta > 0.0
+        && s.armijo_beta < 1.0
+        && pos(s.eps_initial)
+        && pos(s.eps_final)
+        && s.eps_final <= s.eps_initial
+        && s.eps_factor > 0.0
+        && s.eps_factor < 1.0
+        && pos(s.delta_initial)
+        && s.delta_factor > 0.0
+        && s.delta_factor <= 1.0
+        && pos(s.kappa)
+        && pos(s.violation_weight)
+        && pos(s.feasibility_tracking_scale)
+        && pos(s.feasibility_eps_final)
+        && !s.max_time.is_nan()
+}
 
 /// Solves `problem` with `settings` in `workspace`, reading the clock and
 /// reporting progress through `env` (SPEC 9).
 ///
 /// Starts from SPEC 8's initial trajectory, or with `settings.warm_start`
-/// from the trajectory in the workspace. On return the workspace holds the
-/// best trajectory found, whatever the status.
+/// from the trajectory in the workspace. If the initial state violates a
+/// state constraint (turn90 starts above `v_max`), a feasibility phase first
+/// finds the least violation the dynamics allow (tracking weighted down,
+/// violated state constraints elastic), and the optimisation then keeps those
+/// constraints within that violation. On return the workspace holds the best
+/// trajectory found, whatever the status.
 pub fn solve(
     problem: &Problem,
     settings: &Settings,
@@ -585,6 +839,7 @@ pub fn solve(
     let mut out = Outcome {
         status: Status::Converged,
         iterations: 0,
+        feasibility_iterations: 0,
         stages: 0,
         cost: f64::NAN,
         barrier: f64::NAN,
@@ -598,225 +853,130 @@ pub fn solve(
         out.status = Status::InvalidSetup("workspace has fewer knots than the problem");
         return out;
     }
-    let s = settings;
-    let valid = s.max_iterations > 0
-        && s.tolerance.is_finite()
-        && s.tolerance > 0.0
-        && s.stage_tolerance.is_finite()
-        && s.stage_tolerance > 0.0
-        && s.armijo_c > 0.0
-        && s.armijo_c < 0.5
-        && s.armijo_beta > 0.0
-        && s.armijo_beta < 1.0
-        && s.eps_initial.is_finite()
-        && s.eps_final > 0.0
-        && s.eps_final <= s.eps_initial
-        && s.eps_factor > 0.0
-        && s.eps_factor < 1.0
-        && s.delta_initial.is_finite()
-        && s.delta_initial > 0.0
-        && s.delta_factor > 0.0
-        && s.delta_factor <= 1.0
-        && s.kappa.is_finite()
-        && s.kappa > 0.0
-        && s.violation_weight.is_finite()
-        && s.violation_weight > 0.0
-        && !s.max_time.is_nan();
-    if !valid {
+    if !settings_valid(settings) {
         out.status = Status::InvalidSetup("settings out of range");
         return out;
     }
     workspace.used = n + 1;
     workspace.log_len = 0;
-    let Workspace {
-        knots,
-        log,
-        log_len,
-        ..
-    } = workspace;
+    let s = settings;
     let mut solver = Pronto {
         p: problem,
-        knots,
+        s: settings,
+        knots: &mut *workspace.knots,
+        log: &mut *workspace.log,
+        log_len: 0,
         env,
+        t0,
         n,
+        iteration: 0,
+        stage: 0,
+        decrement: f64::NAN,
+        phase: 0,
     };
-    let elapsed = |env: &mut dyn Environment| match (t0, env.now()) {
-        (Some(a), Some(b)) => b - a,
-        _ => 0.0,
-    };
-
-    // desired curve, violation masks, and the starting curve
     for (k, kn) in solver.knots.iter_mut().enumerate().take(n + 1) {
         let (xd, ud) = problem.desired(problem.time(k));
         kn.xd = xd;
         kn.ud = ud;
-        kn.mask = 0;
+        kn.rel = Relaxation::default();
     }
-    let mut bp = BarrierParams {
+    let warm = s.warm_start && {
+        // project the stored curve onto the dynamics from the new x0
+        let ok = solver.linearise().is_ok();
+        for kn in solver.knots.iter_mut().take(n + 1) {
+            kn.z = State::zeros();
+            kn.v = Input::zeros();
+        }
+        ok && solver.project(0.0)
+    };
+    if warm {
+        solver.accept();
+    } else {
+        cold_start(&mut solver);
+    }
+
+    let mut sp = StageParams {
         eps: s.eps_initial,
         delta: s.delta_initial,
         kappa: s.kappa,
         rho: s.violation_weight,
+        tracking_scale: 1.0,
     };
-    if s.warm_start {
-        // project the stored curve onto the dynamics from the new x0
-        if solver.linearise().is_err() {
-            // the stored curve is unusable: fall back to a cold start
-            cold_start(&mut solver);
-        } else {
-            for kn in solver.knots.iter_mut().take(n + 1) {
-                kn.z = State::zeros();
-                kn.v = Input::zeros();
-            }
-            if solver.project(0.0) {
-                solver.accept();
-            } else {
-                cold_start(&mut solver);
-            }
-        }
-    } else {
-        cold_start(&mut solver);
-    }
-    let (mut cost, mut bar) = solver.evaluate(&bp, false);
-    if !(cost.is_finite() && bar.is_finite()) {
-        out.status = Status::NumericalFailure {
-            phase: Phase::Initial,
-            knot: 0,
-        };
-        return out;
-    }
-
-    let mut iteration = 0usize;
-    let mut stage = 0usize;
-    let mut refinements = 0usize;
-    'stages: loop {
-        let last_stage = bp.eps <= s.eps_final * (1.0 + 1e-12);
-        let tol = if last_stage {
-            s.tolerance
-        } else {
-            s.stage_tolerance
-        };
-        out.stages = stage + 1;
+    let mut result = Ok(());
+    if forced_violation(problem, s.kappa) {
+        // Feasibility phase on a window from the start that grows until the
+        // trajectory has recovered at its end: the violation the initial
+        // state forces is a transient, and a short window is cheap and well
+        // conditioned.
+        solver.phase = 1;
+        let mut window = ((FEASIBILITY_WINDOW / problem.dt) as usize).clamp(1, n);
         loop {
-            if let Err(k) = solver.linearise() {
-                out.status = Status::NumericalFailure {
-                    phase: Phase::Linearisation,
-                    knot: k,
-                };
-                break 'stages;
+            solver.n = window;
+            for kn in solver.knots.iter_mut().take(n + 1) {
+                kn.rel = Relaxation::default();
             }
-            let mut first_order = iteration < s.first_order_iterations;
-            let mut dir = solver.direction(&bp, first_order);
-            if matches!(dir, Direction::NotPositiveDefinite)
-                || matches!(dir, Direction::Found { dh } if dh >= 0.0 && !first_order)
-            {
-                first_order = true;
-                dir = solver.direction(&bp, true);
-            }
-            let dh = match dir {
-                Direction::Found { dh } => dh,
-                Direction::NotPositiveDefinite => {
-                    out.status = Status::NumericalFailure {
-                        phase: Phase::Direction,
-                        knot: 0,
-                    };
-                    break 'stages;
-                }
-                Direction::Failed(k) => {
-                    out.status = Status::NumericalFailure {
-                        phase: Phase::Direction,
-                        knot: k,
-                    };
-                    break 'stages;
-                }
+            let mut fp = StageParams {
+                tracking_scale: s.feasibility_tracking_scale,
+                ..sp
             };
-            let decrement = -dh;
-            out.decrement = decrement;
-            let total = cost + bar;
-            if decrement <= tol * total.abs().max(1.0) {
+            solver.mark_violations();
+            let r = solver.continuation(
+                &mut fp,
+                s.feasibility_eps_final.max(s.eps_final),
+                s.stage_tolerance,
+                true,
+            );
+            solver.stage += 1;
+            if let Err(st) = r {
+                result = Err(st);
                 break;
             }
-            if iteration >= s.max_iterations {
-                out.status = Status::IterationLimit;
-                break 'stages;
-            }
-            if elapsed(solver.env) > s.max_time {
-                out.status = Status::TimeLimit;
-                break 'stages;
-            }
-            // Armijo line search on h(P(xi + gamma zeta)) (SPEC 9, step 4)
-            let mut gamma = 1.0;
-            let mut accepted = None;
-            for _ in 0..=s.max_backtracks {
-                if solver.project(gamma) {
-                    let (c, b) = solver.evaluate(&bp, true);
-                    let trial = c + b;
-                    if trial.is_finite() && trial <= total + s.armijo_c * gamma * dh {
-                        accepted = Some((c, b));
-                        break;
-                    }
-                }
-                gamma *= s.armijo_beta;
-            }
-            let Some((c, b)) = accepted else {
-                // no decrease at round-off level: the stage is as good as it gets
-                if last_stage {
-                    out.status = Status::Stalled;
-                    break 'stages;
-                }
+            if window >= n || !solver.violated_at(window) {
                 break;
-            };
-            solver.accept();
-            cost = c;
-            bar = b;
-            let rec = IterationRecord {
-                iteration,
-                stage,
-                eps: bp.eps,
-                delta: bp.delta,
-                cost,
-                barrier: bar,
-                decrement,
-                step: gamma,
-                first_order,
-                worst_violation: solver.worst_violation(s.kappa),
-                elapsed: elapsed(solver.env),
-            };
-            if let Some(slot) = log.get_mut(*log_len) {
-                *slot = rec;
-                *log_len += 1;
             }
-            solver.env.iteration(&rec);
-            iteration += 1;
+            window = (2 * window).min(n);
         }
-        if last_stage {
-            // SPEC 9 step 6: done once delta is below every margin, so the
-            // result is an interior point of the log barrier
-            let least = solver.smallest_margin(s.kappa);
-            if least > bp.delta || refinements >= s.max_refinements {
-                out.status = Status::Converged;
-                break;
-            }
-            refinements += 1;
-        } else {
-            bp.eps = (bp.eps * s.eps_factor).max(s.eps_final);
+        out.feasibility_iterations = solver.iteration;
+        solver.n = n;
+        if result.is_ok() {
+            solver.shift_bounds(window);
         }
-        // next stage: shrink delta (and eps); constraints still violated
-        // switch to the elastic barrier (see BarrierParams)
-        stage += 1;
-        bp.delta *= s.delta_factor;
-        solver.mark_violations(s.kappa);
-        let (c, b) = solver.evaluate(&bp, false);
-        cost = c;
-        bar = b;
+        // beyond the window, continue as the initial trajectory does (also
+        // when a budget ended the phase: the result must be a trajectory)
+        let u0 = initial_inputs(&problem.model, &problem.uav0);
+        solver.roll_from(window, &u0);
     }
-    out.iterations = iteration;
-    out.cost = cost;
-    out.barrier = bar;
-    out.eps = bp.eps;
-    out.delta = bp.delta;
-    out.elapsed = elapsed(solver.env);
+    if result.is_ok() {
+        solver.phase = 2;
+        result = solver
+            .continuation(&mut sp, s.eps_final, s.tolerance, false)
+            .map(|_| ());
+    }
+    if let Err(st) = result {
+        out.status = st;
+    }
+    let value = solver.evaluate(&sp, false);
+    out.iterations = solver.iteration;
+    out.stages = solver.stage + 1;
+    out.cost = value.cost;
+    out.barrier = value.barrier;
+    out.decrement = solver.decrement;
+    out.eps = sp.eps;
+    out.delta = sp.delta;
+    out.elapsed = solver.elapsed();
+    workspace.log_len = solver.log_len;
     out
+}
+
+/// Whether the initial state violates a state constraint (which then cannot
+/// be met at the first knots).
+fn forced_violation(problem: &Problem, kappa: f64) -> bool {
+    let x: [f64; NX] = problem.x0.into();
+    let margins = problem.margins(KnotKind::Interior, &x, &[0.0; NU], kappa, &[0.0; NC]);
+    margins
+        .iter()
+        .zip(CONSTRAINTS.iter())
+        .any(|(z, info)| !info.involves_input && matches!(z, Some(z) if *z < 0.0))
 }
 
 /// SPEC 8's initial trajectory into the workspace.
@@ -855,26 +1015,35 @@ mod tests {
         let mut ws = Workspace::new(&mut knots, &mut log);
         let _ = solve(&p, &settings, &mut ws, &mut Silent);
         let mut env = Silent;
+        let Workspace { knots, log, .. } = ws;
         let mut solver = Pronto {
             p: &p,
-            knots: ws.knots,
+            s: &settings,
+            knots,
+            log,
+            log_len: 0,
             env: &mut env,
+            t0: None,
             n: p.steps,
+            iteration: 10,
+            stage: 0,
+            decrement: 0.0,
+            phase: 2,
         };
-        let bp = BarrierParams {
+        let sp = StageParams {
             eps: 1e-3,
             delta: 0.5e-3,
             kappa: 1.0,
             rho: 20.0,
+            tracking_scale: 1.0,
         };
         solver.linearise().unwrap();
-        let Direction::Found { dh } = solver.direction(&bp, false) else {
+        let Direction::Found { dh } = solver.direction(&sp, false) else {
             panic!()
         };
         let g = |s: &mut Pronto, gamma: f64| {
             assert!(s.project(gamma));
-            let (c, b) = s.evaluate(&bp, true);
-            c + b
+            s.evaluate(&sp, true).merit
         };
         let h = 1e-4;
         let (gp, g0, gm) = (g(&mut solver, h), g(&mut solver, 0.0), g(&mut solver, -h));

@@ -3,7 +3,7 @@
 //! and the costate-weighted Hessian `sum_i lambda_i d2F_i/d(x,u)^2`.
 
 use crate::ad::{Dual, Dual2, Scalar};
-use crate::model::{Model, NU, NX, NXU};
+use crate::model::{input, state, Model, NU, NX, NXU};
 use nalgebra::{SMatrix, SVector};
 
 /// State vector (SPEC 4 order).
@@ -69,9 +69,153 @@ pub fn step_jacobian(model: &Model, x: &State, u: &Input, dt: f64) -> (State, Ja
     (v, a, b)
 }
 
+/// Where the error dynamics are nonlinear: the stacked `(x, u)` indices
+/// that `f` depends on nonlinearly. The others (`e_z`, thrust, roll rate, UGV
+/// acceleration) enter `f` linearly with constant coefficients (SPEC 4),
+/// which [`f_second_order`] adds analytically.
+const NONLINEAR: [usize; 9] = [
+    state::EX,
+    state::EY,
+    state::EV,
+    state::EGAMMA,
+    state::ECHI,
+    state::EPHI,
+    state::VG,
+    state::SG,
+    NX + input::LIFT,
+];
+const NL: usize = NONLINEAR.len();
+
+/// `f(y)` at a stacked `y = (x, u)`, its Jacobian over all of `y`, and the
+/// Hessian of each component over the [`NONLINEAR`] coordinates.
+fn f_second_order(
+    model: &Model,
+    y: &[f64; NXU],
+) -> ([f64; NX], SMatrix<f64, NX, NXU>, [[[f64; NL]; NL]; NX]) {
+    let mut xs = [Dual2::<NL>::cst(0.0); NX];
+    let mut us = [Dual2::<NL>::cst(0.0); NU];
+    for (i, v) in xs.iter_mut().enumerate() {
+        *v = Dual2::cst(y[i]);
+    }
+    for (i, v) in us.iter_mut().enumerate() {
+        *v = Dual2::cst(y[NX + i]);
+    }
+    for (m, &idx) in NONLINEAR.iter().enumerate() {
+        if idx < NX {
+            xs[idx] = Dual2::var(y[idx], m);
+        } else {
+            us[idx - NX] = Dual2::var(y[idx], m);
+        }
+    }
+    let f = model.error_dynamics(&xs, &us);
+    let mut val = [0.0; NX];
+    let mut jac = SMatrix::<f64, NX, NXU>::zeros();
+    let mut hess = [[[0.0; NL]; NL]; NX];
+    for (i, fi) in f.iter().enumerate() {
+        val[i] = fi.v;
+        for (m, &idx) in NONLINEAR.iter().enumerate() {
+            jac[(i, idx)] = fi.g[m];
+            for c in 0..NL {
+                hess[i][m][c] = fi.hess(m, c);
+            }
+        }
+    }
+    // the linear inputs (SPEC 4): de_v/dt = (u1 - D)/m - g sin(gamma) - u4,
+    // de_phi/dt = u2, dv_G/dt = u4
+    jac[(state::EV, NX + input::THRUST)] = 1.0 / model.uav.mass;
+    jac[(state::EPHI, NX + input::ROLL_RATE)] = 1.0;
+    jac[(state::EV, NX + input::ACCEL)] = -1.0;
+    jac[(state::VG, NX + input::ACCEL)] = 1.0;
+    (val, jac, hess)
+}
+
 /// `F(x, u)`, its Jacobians, and the costate-weighted Hessian
 /// `H = sum_i lambda_i d2F_i/d(x,u)^2` over the stacked `(x, u)` (SPEC 9, step 3).
+///
+/// Stage by stage: each RK4 stage `k_i = f(s_i)`, `s_i = y + c_i dt k_{i-1}`,
+/// gets its exact second derivatives over the coordinates `f` is nonlinear
+/// in, and the chain rule assembles `H = sum_i S_i^T M_i S_i` with
+/// `S_i = ds_i/dy` and `M_i` the stage Hessians weighted by the adjoint of
+/// `lambda` through the later stages. Exact, and about twice as fast as
+/// carrying second-order duals in all 13 directions through the step.
 pub fn step_hessian(
+    model: &Model,
+    x: &State,
+    u: &Input,
+    dt: f64,
+    lambda: &State,
+) -> (State, JacX, JacU, HessXU) {
+    type Jac = SMatrix<f64, NX, NXU>;
+    let y: [f64; NXU] = core::array::from_fn(|i| if i < NX { x[i] } else { u[i - NX] });
+    let c = [0.0, 0.5 * dt, 0.5 * dt, dt];
+    let b = [dt / 6.0, dt / 3.0, dt / 3.0, dt / 6.0];
+    let mut s_mats = [HessXU::identity(); 4];
+    let mut jacs = [Jac::zeros(); 4];
+    let mut hessians = [[[[0.0; NL]; NL]; NX]; 4];
+    let mut f_acc = State::zeros();
+    let mut d_acc = Jac::zeros();
+    let mut k_prev = [0.0; NX];
+    let mut dk_prev = Jac::zeros();
+    for i in 0..4 {
+        let mut si = y;
+        let mut s_mat = HessXU::identity();
+        if i > 0 {
+            for r in 0..NX {
+                si[r] += c[i] * k_prev[r];
+                for col in 0..NXU {
+                    s_mat[(r, col)] += c[i] * dk_prev[(r, col)];
+                }
+            }
+        }
+        let (k, jac, hess) = f_second_order(model, &si);
+        let dk = jac * s_mat;
+        for r in 0..NX {
+            f_acc[r] += b[i] * k[r];
+        }
+        d_acc += dk * b[i];
+        s_mats[i] = s_mat;
+        jacs[i] = jac;
+        hessians[i] = hess;
+        k_prev = k;
+        dk_prev = dk;
+    }
+    let v = x + f_acc;
+    let a = JacX::identity() + d_acc.fixed_view::<NX, NX>(0, 0);
+    let bm: JacU = d_acc.fixed_view::<NX, NU>(0, NX).into_owned();
+    // adjoint weights on each stage, last to first
+    let mut weights = [State::zeros(); 4];
+    let mut w = lambda * b[3];
+    weights[3] = w;
+    for i in (0..3).rev() {
+        let back = jacs[i + 1].transpose() * w;
+        w = lambda * b[i] + back.fixed_rows::<NX>(0) * c[i + 1];
+        weights[i] = w;
+    }
+    let mut h = HessXU::zeros();
+    for i in 0..4 {
+        let mut m = SMatrix::<f64, NL, NL>::zeros();
+        for (j, wj) in weights[i].iter().enumerate() {
+            if *wj != 0.0 {
+                for r in 0..NL {
+                    for col in 0..NL {
+                        m[(r, col)] += wj * hessians[i][j][r][col];
+                    }
+                }
+            }
+        }
+        // rows of S_i at the nonlinear coordinates
+        let mut s_nl = SMatrix::<f64, NL, NXU>::zeros();
+        for (r, &idx) in NONLINEAR.iter().enumerate() {
+            s_nl.set_row(r, &s_mats[i].row(idx));
+        }
+        h += s_nl.transpose() * m * s_nl;
+    }
+    (v, a, bm, h)
+}
+
+/// Reference implementation of [`step_hessian`]: second-order duals in all
+/// 13 directions carried through the whole step (slower; used by tests).
+pub fn step_hessian_reference(
     model: &Model,
     x: &State,
     u: &Input,

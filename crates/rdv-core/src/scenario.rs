@@ -27,7 +27,7 @@ pub struct Weights {
 }
 
 impl Default for Weights {
-    /// SPEC 6 defaults; the regulator uses the same weights.
+    /// SPEC 6 defaults; the regulator uses the cost's weights.
     fn default() -> Self {
         let q = [0.01, 0.01, 1.0, 1.0, 10.0, 10.0, 10.0, 0.1, 1e-4];
         let r = [1.0, 10.0, 300.0, 1.0];

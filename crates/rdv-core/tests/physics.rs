@@ -9,7 +9,7 @@ use rdv_core::desired::{glide_angle, trim};
 use rdv_core::initial::rollout;
 use rdv_core::model::{input, state, Model, UavState, UgvState, NU, NX, NXU};
 use rdv_core::path::{Path, Segment};
-use rdv_core::rk4::{step, step_hessian, step_jacobian, Input, State};
+use rdv_core::rk4::{step, step_hessian, step_hessian_reference, step_jacobian, Input, State};
 use rdv_core::scenario::Scenario;
 use rdv_core::wind::{air_data, ground_velocity, Wind};
 
@@ -209,7 +209,7 @@ fn rk4_derivatives_match_finite_differences() {
         assert!(e < 1e-6, "RK4 Jacobian: {e:e}");
         // costate-weighted Hessian against differences of lambda^T dF
         let (v2, a2, b2, h) = step_hessian(&model, &xs, &us, dt, &lam);
-        assert_eq!((v2, a2, b2), (v, a, b));
+        assert!((v2 - v).amax() < 1e-12 && (a2 - a).amax() < 1e-12 && (b2 - b).amax() < 1e-12);
         let grad = |y: &[f64; NXU]| {
             let (x, u) = split(y);
             let (_, a, b) = step_jacobian(&model, &State::from(x), &Input::from(u), dt);
@@ -220,6 +220,27 @@ fn rk4_derivatives_match_finite_differences() {
         let hm: [[f64; NXU]; NXU] = core::array::from_fn(|r| core::array::from_fn(|c| h[(r, c)]));
         let e = rel_err(&hm, &fd_jacobian(grad, &y));
         assert!(e < 1e-6, "RK4 costate Hessian: {e:e}");
+    }
+}
+
+#[test]
+fn stagewise_hessian_equals_full_dual_reference() {
+    let model = turn_model();
+    let mut rng = Rng(7);
+    for _ in 0..50 {
+        let (x, u) = random_point(&mut rng);
+        let lam = State::from_fn(|_, _| rng.uniform(-3.0, 3.0));
+        let (xs, us) = (State::from(x), Input::from(u));
+        let (v1, a1, b1, h1) = step_hessian(&model, &xs, &us, 0.1, &lam);
+        let (v2, a2, b2, h2) = step_hessian_reference(&model, &xs, &us, 0.1, &lam);
+        assert!((v1 - v2).amax() < 1e-12);
+        assert!((a1 - a2).amax() < 1e-12 * a2.amax());
+        assert!((b1 - b2).amax() < 1e-12 * b2.amax().max(1.0));
+        assert!(
+            (h1 - h2).amax() < 1e-11 * h2.amax(),
+            "{:e}",
+            (h1 - h2).amax() / h2.amax()
+        );
     }
 }
 

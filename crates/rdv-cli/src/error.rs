@@ -1,0 +1,147 @@
+//! Errors of the rdv tools, each with one clear message and an exit code.
+
+use std::fmt;
+
+/// An error the CLI and the Python module report.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// A value out of range: names the key, the value and what is allowed.
+    Input {
+        /// Key, as in the scenario file (or the command-line flag).
+        field: String,
+        /// Offending value.
+        value: f64,
+        /// Allowed range.
+        allowed: String,
+    },
+    /// A scenario file that is not valid TOML or not of the expected shape.
+    Parse {
+        /// File or source.
+        origin: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    Io {
+        /// Path.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// Any other bad usage.
+    Usage(String),
+    /// Not the user's fault.
+    Internal(String),
+}
+
+impl Error {
+    /// An [`Error::Input`].
+    pub fn input(field: &str, value: f64, allowed: &str) -> Self {
+        Error::Input {
+            field: field.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        }
+    }
+
+    /// Maps a core validation error to the scenario file's keys and units.
+    pub fn from_core(e: rdv_core::problem::InputError) -> Self {
+        let (key, factor) = file_key(e.field);
+        let mut allowed = e.allowed.to_string();
+        for (core, _) in KEYS {
+            if allowed.contains(core) {
+                allowed = allowed.replace(core, file_key(core).0);
+            }
+        }
+        Error::Input {
+            field: key.to_string(),
+            value: e.value * factor,
+            allowed,
+        }
+    }
+
+    /// Process exit code: 2 for bad input, 1 for internal errors.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Internal(_) => 1,
+            _ => 2,
+        }
+    }
+}
+
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+/// Core field name -> (scenario-file key, factor from core to file units).
+const KEYS: &[(&str, (&str, f64))] = &[
+    ("uav.mass", ("uav.mass_kg", 1.0)),
+    ("uav.wing_area", ("uav.wing_area_m2", 1.0)),
+    ("uav.air_density", ("uav.air_density_kg_m3", 1.0)),
+    ("uav.gravity", ("uav.gravity_m_s2", 1.0)),
+    ("limits.airspeed_min", ("limits.airspeed_min_m_s", 1.0)),
+    ("limits.airspeed_max", ("limits.airspeed_max_m_s", 1.0)),
+    (
+        "limits.flight_path_min",
+        ("limits.flight_path_min_deg", DEG),
+    ),
+    (
+        "limits.flight_path_max",
+        ("limits.flight_path_max_deg", DEG),
+    ),
+    ("limits.thrust_max", ("limits.thrust_max_n", 1.0)),
+    ("limits.roll_max", ("limits.roll_max_deg", DEG)),
+    ("limits.roll_rate_max", ("limits.roll_rate_max_deg_s", DEG)),
+    ("limits.ugv_accel_max", ("limits.ugv_accel_max_m_s2", 1.0)),
+    ("limits.ground_scale", ("limits.ground_scale_m", 1.0)),
+    ("limits.dock_x", ("limits.dock_x_m", 1.0)),
+    ("limits.dock_y", ("limits.dock_y_m", 1.0)),
+    ("limits.dock_z", ("limits.dock_z_m", 1.0)),
+    ("limits.dock_course", ("limits.dock_course_deg", DEG)),
+    ("wind.north", ("wind.north_m_s", 1.0)),
+    ("wind.east", ("wind.east_m_s", 1.0)),
+    ("wind.down", ("wind.down_m_s", 1.0)),
+    ("uav0.north", ("uav_initial.north_m", 1.0)),
+    ("uav0.east", ("uav_initial.east_m", 1.0)),
+    ("uav0.down", ("uav_initial.down_m", 1.0)),
+    ("uav0.speed", ("uav_initial.ground_speed_m_s", 1.0)),
+    ("uav0.flight_path", ("uav_initial.flight_path_deg", DEG)),
+    ("uav0.course", ("uav_initial.course_deg", DEG)),
+    ("uav0.roll", ("uav_initial.roll_deg", DEG)),
+    ("ugv0.speed", ("ugv.speed_m_s", 1.0)),
+    ("t_m", ("manoeuvre.start_time_s", 1.0)),
+    ("s_f", ("manoeuvre.descent_distance_max_m", 1.0)),
+    ("v0", ("manoeuvre.cruise_speed_m_s", 1.0)),
+    ("v_f", ("manoeuvre.final_speed_m_s", 1.0)),
+    ("dt", ("grid.dt_s", 1.0)),
+    ("t_tail", ("grid.tail_s", 1.0)),
+    ("horizon", ("grid.horizon_s", 1.0)),
+    ("k_aggr", ("--kaggr", 1.0)),
+];
+
+fn file_key(core: &str) -> (&str, f64) {
+    KEYS.iter()
+        .find(|(c, _)| *c == core)
+        .map(|(_, k)| *k)
+        .unwrap_or((core, 1.0))
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Input {
+                field,
+                value,
+                allowed,
+            } => {
+                write!(f, "invalid {field} = {value}: allowed {allowed}")
+            }
+            Error::Parse { origin, message } => {
+                write!(f, "cannot parse {origin}: {}", message.trim_end())
+            }
+            Error::Io { path, message } => write!(f, "{path}: {message}"),
+            Error::Usage(m) => write!(f, "{m}"),
+            Error::Internal(m) => write!(f, "internal error: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}

@@ -1,0 +1,225 @@
+//! Solving a scenario file for one `k_aggr`: the owned [`Solution`] that the
+//! summary, the MCAP logger, the CLI and the Python module all use.
+
+use crate::error::Error;
+use crate::scenario_file::ScenarioFile;
+use rdv_core::constraints::{physical_violation, quantities, CONSTRAINTS, NC};
+use rdv_core::model::{NU, NX};
+use rdv_core::problem::Problem;
+use rdv_core::pronto::{
+    solve, Environment, IterationRecord, Knot, Outcome, Settings, Status, Workspace,
+};
+use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
+use std::time::Instant;
+
+/// Overrides of a scenario's settings from the command line or Python.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Time step \[s\].
+    pub dt: Option<f64>,
+    /// Iteration budget.
+    pub max_iterations: Option<usize>,
+    /// Wall-clock budget \[s\].
+    pub max_time: Option<f64>,
+}
+
+/// A solved scenario.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// The scenario file it was solved from.
+    pub scenario: ScenarioFile,
+    /// The scenario file's text (attached to logs so runs can be reproduced).
+    pub scenario_text: String,
+    /// Aggressiveness index.
+    pub k_aggr: f64,
+    /// The problem solved.
+    pub problem: Problem,
+    /// Solver settings used.
+    pub settings: Settings,
+    /// Solver outcome.
+    pub outcome: Outcome,
+    /// Knot times \[s\].
+    pub t: Vec<f64>,
+    /// States, SPEC 4 order.
+    pub x: Vec<[f64; NX]>,
+    /// Inputs, SPEC 4 order (the last knot repeats the previous input).
+    pub u: Vec<[f64; NU]>,
+    /// Iteration log.
+    pub log: Vec<IterationRecord>,
+    /// Constraint report.
+    pub report: ConstraintReport,
+    /// Rendezvous, if the UAV landed.
+    pub rendezvous: Option<Rendezvous>,
+    /// Largest dynamics gap of the returned trajectory.
+    pub dynamics_gap: f64,
+    /// Wall-clock solve time \[s\].
+    pub solve_time: f64,
+}
+
+/// The clock and progress sink handed to the core.
+struct Env<'a> {
+    start: Instant,
+    progress: &'a mut dyn FnMut(&IterationRecord),
+}
+
+impl Environment for Env<'_> {
+    fn now(&mut self) -> Option<f64> {
+        Some(self.start.elapsed().as_secs_f64())
+    }
+    fn iteration(&mut self, record: &IterationRecord) {
+        (self.progress)(record);
+    }
+}
+
+/// Solves `scenario` (whose text is `text`) at `k_aggr`, reporting each
+/// iteration to `progress`.
+pub fn solve_scenario(
+    scenario: &ScenarioFile,
+    text: &str,
+    k_aggr: f64,
+    overrides: &Overrides,
+    progress: &mut dyn FnMut(&IterationRecord),
+) -> Result<Solution, Error> {
+    let mut file = scenario.clone();
+    if let Some(dt) = overrides.dt {
+        file.grid.dt_s = dt;
+    }
+    if let Some(n) = overrides.max_iterations {
+        file.solver.max_iterations = n;
+    }
+    if let Some(t) = overrides.max_time {
+        file.solver.max_time_s = Some(t);
+    }
+    let (core, settings) = file.to_core().map_err(|e| match e {
+        Error::Input {
+            field,
+            value,
+            allowed,
+        } if field == "grid.dt_s" && overrides.dt.is_some() => Error::Input {
+            field: "--dt".to_string(),
+            value,
+            allowed,
+        },
+        other => other,
+    })?;
+    let problem = Problem::new(&core, k_aggr).map_err(Error::from_core)?;
+    let mut knots = vec![Knot::default(); problem.knots()];
+    let mut log = vec![IterationRecord::default(); settings.max_iterations + 1];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let mut env = Env {
+        start: Instant::now(),
+        progress,
+    };
+    let outcome = solve(&problem, &settings, &mut ws, &mut env);
+    let solve_time = env.start.elapsed().as_secs_f64();
+    if let Status::InvalidSetup(why) = outcome.status {
+        return Err(Error::Internal(why.to_string()));
+    }
+    let kn = ws.knots();
+    let report = ConstraintReport::new(&problem, kn);
+    let rendezvous = rendezvous(&problem, kn);
+    let dynamics_gap = dynamics_gap(&problem, kn);
+    let n = kn.len();
+    let t = (0..n).map(|k| problem.time(k)).collect();
+    let x = kn.iter().map(|k| k.x.into()).collect();
+    let u = kn
+        .iter()
+        .enumerate()
+        .map(|(k, knot)| {
+            // the last knot has no input of its own: repeat the previous one
+            let src = if k + 1 == n && k > 0 {
+                &kn[k - 1]
+            } else {
+                knot
+            };
+            src.u.into()
+        })
+        .collect();
+    let log = ws.log().to_vec();
+    Ok(Solution {
+        scenario: file,
+        scenario_text: text.to_string(),
+        k_aggr,
+        problem,
+        settings,
+        outcome,
+        t,
+        x,
+        u,
+        log,
+        report,
+        rendezvous,
+        dynamics_gap,
+        solve_time,
+    })
+}
+
+/// Derived per-knot signals of a solution, for logs and plots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnotSignals {
+    /// UAV position (north, east, down) \[m\].
+    pub uav_position: [f64; 3],
+    /// UGV position (north, east, down = 0) \[m\].
+    pub ugv_position: [f64; 3],
+    /// UAV heading `psi_A` \[rad\].
+    pub uav_heading: f64,
+    /// UAV flight path angle \[rad\].
+    pub uav_flight_path: f64,
+    /// UAV roll \[rad\].
+    pub uav_roll: f64,
+    /// UGV heading \[rad\].
+    pub ugv_heading: f64,
+    /// Airspeed \[m/s\].
+    pub airspeed: f64,
+    /// Load factor \[-\].
+    pub load_factor: f64,
+    /// Crab angle \[rad\].
+    pub crab_angle: f64,
+    /// Scaled constraint margins `-c_j` (NaN where a constraint does not apply).
+    pub margins: [f64; NC],
+    /// Physical violations (0 where satisfied).
+    pub violations: [f64; NC],
+}
+
+impl Solution {
+    /// Derived signals at knot `k`.
+    pub fn signals(&self, k: usize) -> KnotSignals {
+        let p = &self.problem;
+        let x = self.x.get(k).copied().unwrap_or([f64::NAN; NX]);
+        let u = self.u.get(k).copied().unwrap_or([f64::NAN; NU]);
+        let (a, g) = p.model.to_inertial(&x);
+        let q = quantities(&p.model, &p.limits, &x, &u);
+        let kind = p.kind(k);
+        let c = rdv_core::constraints::scaled(&p.model, &p.limits, &x, &u);
+        let margins = std::array::from_fn(|j| {
+            if kind.applies(CONSTRAINTS[j].involves_input) {
+                -c[j]
+            } else {
+                f64::NAN
+            }
+        });
+        KnotSignals {
+            uav_position: a.position,
+            ugv_position: [g.position[0], g.position[1], 0.0],
+            uav_heading: a.course - q.crab,
+            uav_flight_path: a.flight_path,
+            uav_roll: a.roll,
+            ugv_heading: p.model.path.heading_at(g.arc_length),
+            airspeed: q.airspeed,
+            load_factor: q.load_factor,
+            crab_angle: q.crab,
+            margins,
+            violations: physical_violation(&p.model, &p.limits, &x, &u),
+        }
+    }
+
+    /// The default output file name: `<scenario>_k<kaggr>.mcap`.
+    pub fn default_file_name(&self) -> String {
+        format!("{}_k{}.mcap", self.scenario.name, format_k(self.k_aggr))
+    }
+}
+
+/// `k_aggr` for file names: `0.5` -> `0.50`.
+pub fn format_k(k: f64) -> String {
+    format!("{k:.2}")
+}

@@ -1,0 +1,489 @@
+//! Scenario files (TOML): every parameter explicit, units in the key names,
+//! unknown keys rejected; conversion to the core's [`Scenario`] and solver
+//! [`Settings`], with errors that name the key, the value and the allowed range.
+
+use crate::error::Error;
+use rdv_core::model::UavState;
+use rdv_core::params::{Limits, Uav};
+use rdv_core::path::{Path, PathError, Segment};
+use rdv_core::pronto::Settings;
+use rdv_core::scenario::{Horizon, Scenario, Weights};
+use rdv_core::wind::Wind;
+use serde::{Deserialize, Serialize};
+
+/// The straight-line scenario file shipped in `scenarios/` and built into the binary.
+pub const STRAIGHT_TOML: &str = include_str!("../../../scenarios/straight.toml");
+/// The 90-degree-turn scenario file.
+pub const TURN90_TOML: &str = include_str!("../../../scenarios/turn90.toml");
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name, used in output file names.
+    pub name: String,
+    /// What the scenario is.
+    pub description: String,
+    /// UAV parameters.
+    pub uav: UavSection,
+    /// Limits.
+    pub limits: LimitsSection,
+    /// Wind.
+    pub wind: WindSection,
+    /// Initial UAV state.
+    pub uav_initial: UavInitialSection,
+    /// UGV start and path.
+    pub ugv: UgvSection,
+    /// Manoeuvre (SPEC 7).
+    pub manoeuvre: ManoeuvreSection,
+    /// Time grid.
+    pub grid: GridSection,
+    /// Cost and regulator weights.
+    pub weights: WeightsSection,
+    /// Solver settings.
+    pub solver: SolverSection,
+}
+
+/// `[uav]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct UavSection {
+    pub mass_kg: f64,
+    pub wing_area_m2: f64,
+    pub drag_zero_lift: f64,
+    pub drag_induced: f64,
+    pub air_density_kg_m3: f64,
+    pub gravity_m_s2: f64,
+}
+
+/// `[limits]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct LimitsSection {
+    pub airspeed_min_m_s: f64,
+    pub airspeed_max_m_s: f64,
+    pub load_factor_min: f64,
+    pub load_factor_max: f64,
+    pub flight_path_min_deg: f64,
+    pub flight_path_max_deg: f64,
+    pub thrust_max_n: f64,
+    pub roll_max_deg: f64,
+    pub roll_rate_max_deg_s: f64,
+    pub lift_coefficient_max: f64,
+    pub ugv_accel_max_m_s2: f64,
+    pub ground_scale_m: f64,
+    pub dock_x_m: f64,
+    pub dock_y_m: f64,
+    pub dock_z_m: f64,
+    pub dock_course_deg: f64,
+}
+
+/// `[wind]` (NED, inertial)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct WindSection {
+    pub north_m_s: f64,
+    pub east_m_s: f64,
+    pub down_m_s: f64,
+}
+
+/// `[uav_initial]` (NED; `down_m = -50` is 50 m above ground)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct UavInitialSection {
+    pub north_m: f64,
+    pub east_m: f64,
+    pub down_m: f64,
+    pub ground_speed_m_s: f64,
+    pub course_deg: f64,
+    pub flight_path_deg: f64,
+    pub roll_deg: f64,
+}
+
+/// `[ugv]` and its `[[ugv.path]]` segments
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct UgvSection {
+    pub start_north_m: f64,
+    pub start_east_m: f64,
+    pub heading_deg: f64,
+    pub speed_m_s: f64,
+    pub curvature_transition_m: f64,
+    pub path: Vec<SegmentEntry>,
+}
+
+/// One path segment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SegmentEntry {
+    /// A straight.
+    Straight {
+        /// Length \[m\].
+        length_m: f64,
+    },
+    /// An arc; positive angle turns right (NED).
+    Arc {
+        /// Radius \[m\].
+        radius_m: f64,
+        /// Turn angle \[deg\].
+        angle_deg: f64,
+    },
+}
+
+/// `[manoeuvre]` (SPEC 7)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ManoeuvreSection {
+    pub start_time_s: f64,
+    pub descent_distance_max_m: f64,
+    pub cruise_speed_m_s: f64,
+    pub final_speed_m_s: f64,
+}
+
+/// `[grid]`: give exactly one of `tail_s` or `horizon_s`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct GridSection {
+    pub dt_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tail_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizon_s: Option<f64>,
+}
+
+/// `[weights]`: diagonals in the SPEC 4 state/input order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct WeightsSection {
+    pub q: [f64; 9],
+    pub r: [f64; 4],
+    pub p1: [f64; 9],
+    pub q_reg: [f64; 9],
+    pub r_reg: [f64; 4],
+    pub p_reg: [f64; 9],
+}
+
+/// `[solver]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct SolverSection {
+    pub max_iterations: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_time_s: Option<f64>,
+    pub tolerance: f64,
+    pub stage_tolerance: f64,
+    pub armijo_c: f64,
+    pub armijo_beta: f64,
+    pub max_backtracks: usize,
+    pub eps_initial: f64,
+    pub eps_final: f64,
+    pub eps_factor: f64,
+    pub delta_initial: f64,
+    pub delta_factor: f64,
+    pub kappa: f64,
+    pub violation_weight: f64,
+    pub feasibility_tracking_scale: f64,
+    pub feasibility_eps_final: f64,
+    pub max_refinements: usize,
+    pub first_order_iterations: usize,
+}
+
+fn finite(key: &str, v: f64) -> Result<f64, Error> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::input(key, v, "a finite number"))
+    }
+}
+
+impl ScenarioFile {
+    /// Parses TOML text (syntax errors carry line and column).
+    pub fn parse(text: &str, origin: &str) -> Result<Self, Error> {
+        toml::from_str(text).map_err(|e| Error::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Reads and parses a file.
+    pub fn load(path: &std::path::Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    /// A built-in scenario by name (`straight`, `turn90`).
+    pub fn builtin(name: &str) -> Result<Self, Error> {
+        match name {
+            "straight" => Self::parse(STRAIGHT_TOML, "built-in straight"),
+            "turn90" => Self::parse(TURN90_TOML, "built-in turn90"),
+            other => Err(Error::Usage(format!(
+                "unknown built-in scenario '{other}': allowed straight, turn90"
+            ))),
+        }
+    }
+
+    /// The TOML text of this scenario.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// The core scenario and solver settings, validated: every number finite
+    /// and in range (errors name the key).
+    pub fn to_core(&self) -> Result<(Scenario, Settings), Error> {
+        let deg = std::f64::consts::PI / 180.0;
+        let u = &self.uav;
+        let l = &self.limits;
+        for (k, v) in [
+            ("uav.mass_kg", u.mass_kg),
+            ("uav.wing_area_m2", u.wing_area_m2),
+            ("uav.drag_zero_lift", u.drag_zero_lift),
+            ("uav.drag_induced", u.drag_induced),
+            ("uav.air_density_kg_m3", u.air_density_kg_m3),
+            ("uav.gravity_m_s2", u.gravity_m_s2),
+        ] {
+            finite(k, v)?;
+        }
+        let mut segments = Vec::with_capacity(self.ugv.path.len());
+        for (i, s) in self.ugv.path.iter().enumerate() {
+            segments.push(match *s {
+                SegmentEntry::Straight { length_m } => Segment::Straight {
+                    length: finite_indexed("length_m", i, length_m)?,
+                },
+                SegmentEntry::Arc {
+                    radius_m,
+                    angle_deg,
+                } => Segment::Arc {
+                    radius: finite_indexed("radius_m", i, radius_m)?,
+                    angle: finite_indexed("angle_deg", i, angle_deg)? * deg,
+                },
+            });
+        }
+        let path = Path::new(
+            &segments,
+            [
+                finite("ugv.start_north_m", self.ugv.start_north_m)?,
+                finite("ugv.start_east_m", self.ugv.start_east_m)?,
+            ],
+            finite("ugv.heading_deg", self.ugv.heading_deg)? * deg,
+            self.ugv.curvature_transition_m,
+        )
+        .map_err(|e| self.path_error(e))?;
+        let horizon = match (self.grid.tail_s, self.grid.horizon_s) {
+            (Some(t), None) => Horizon::Tail(t),
+            (None, Some(t)) => Horizon::Fixed(t),
+            _ => {
+                return Err(Error::Usage(
+                    "grid: give exactly one of tail_s or horizon_s".to_string(),
+                ))
+            }
+        };
+        let w = &self.weights;
+        let scenario = Scenario {
+            uav: Uav {
+                mass: u.mass_kg,
+                wing_area: u.wing_area_m2,
+                drag_zero_lift: u.drag_zero_lift,
+                drag_induced: u.drag_induced,
+                air_density: u.air_density_kg_m3,
+                gravity: u.gravity_m_s2,
+            },
+            limits: Limits {
+                airspeed_min: l.airspeed_min_m_s,
+                airspeed_max: l.airspeed_max_m_s,
+                load_factor_min: l.load_factor_min,
+                load_factor_max: l.load_factor_max,
+                flight_path_min: l.flight_path_min_deg * deg,
+                flight_path_max: l.flight_path_max_deg * deg,
+                thrust_max: l.thrust_max_n,
+                roll_max: l.roll_max_deg * deg,
+                roll_rate_max: l.roll_rate_max_deg_s * deg,
+                lift_coefficient_max: l.lift_coefficient_max,
+                ugv_accel_max: l.ugv_accel_max_m_s2,
+                ground_scale: l.ground_scale_m,
+                dock_x: l.dock_x_m,
+                dock_y: l.dock_y_m,
+                dock_z: l.dock_z_m,
+                dock_course: l.dock_course_deg * deg,
+            },
+            wind: Wind {
+                north: self.wind.north_m_s,
+                east: self.wind.east_m_s,
+                down: self.wind.down_m_s,
+            },
+            path,
+            uav0: UavState {
+                position: [
+                    self.uav_initial.north_m,
+                    self.uav_initial.east_m,
+                    self.uav_initial.down_m,
+                ],
+                speed: self.uav_initial.ground_speed_m_s,
+                flight_path: self.uav_initial.flight_path_deg * deg,
+                course: self.uav_initial.course_deg * deg,
+                roll: self.uav_initial.roll_deg * deg,
+            },
+            ugv_speed0: self.ugv.speed_m_s,
+            t_m: self.manoeuvre.start_time_s,
+            s_f: self.manoeuvre.descent_distance_max_m,
+            v0: self.manoeuvre.cruise_speed_m_s,
+            v_f: self.manoeuvre.final_speed_m_s,
+            dt: self.grid.dt_s,
+            horizon,
+            weights: Weights {
+                q: w.q,
+                r: w.r,
+                p1: w.p1,
+                q_reg: w.q_reg,
+                r_reg: w.r_reg,
+                p_reg: w.p_reg,
+            },
+        };
+        // the core's validation, with its field names mapped to the file's keys
+        rdv_core::problem::validate(&scenario, 0.5).map_err(Error::from_core)?;
+        let s = &self.solver;
+        if let Some(t) = s.max_time_s {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::input(
+                    "solver.max_time_s",
+                    t,
+                    "a finite number > 0 (omit for no limit)",
+                ));
+            }
+        }
+        let settings = Settings {
+            max_iterations: s.max_iterations,
+            max_time: s.max_time_s.unwrap_or(f64::INFINITY),
+            tolerance: s.tolerance,
+            stage_tolerance: s.stage_tolerance,
+            armijo_c: s.armijo_c,
+            armijo_beta: s.armijo_beta,
+            max_backtracks: s.max_backtracks,
+            eps_initial: s.eps_initial,
+            eps_final: s.eps_final,
+            eps_factor: s.eps_factor,
+            delta_initial: s.delta_initial,
+            delta_factor: s.delta_factor,
+            kappa: s.kappa,
+            violation_weight: s.violation_weight,
+            feasibility_tracking_scale: s.feasibility_tracking_scale,
+            feasibility_eps_final: s.feasibility_eps_final,
+            max_refinements: s.max_refinements,
+            first_order_iterations: s.first_order_iterations,
+            warm_start: false,
+        };
+        check_settings(&settings)?;
+        Ok((scenario, settings))
+    }
+
+    fn path_error(&self, e: PathError) -> Error {
+        match e {
+            PathError::Empty => {
+                Error::Usage("ugv.path: at least one segment is required".to_string())
+            }
+            PathError::TooManySegments(n) => {
+                Error::input("ugv.path", n as f64, "at most 32 segments")
+            }
+            PathError::InvalidSegment { index } => {
+                let (key, value) = match self.ugv.path.get(index) {
+                    Some(SegmentEntry::Straight { length_m }) => ("length_m", *length_m),
+                    Some(SegmentEntry::Arc {
+                        radius_m,
+                        angle_deg,
+                    }) => {
+                        if !(*radius_m > 0.0) {
+                            ("radius_m", *radius_m)
+                        } else {
+                            ("angle_deg", *angle_deg)
+                        }
+                    }
+                    None => ("segment", f64::NAN),
+                };
+                Error::Input {
+                    field: format!("ugv.path[{index}].{key}"),
+                    value,
+                    allowed: "a finite number > 0 (angle: non-zero)".to_string(),
+                }
+            }
+            PathError::InvalidTransition { index } => Error::Input {
+                field: "ugv.curvature_transition_m".to_string(),
+                value: self.ugv.curvature_transition_m,
+                allowed: format!("a finite number >= 0 and no longer than segment {index}"),
+            },
+            PathError::InvalidStart => {
+                Error::Usage("ugv start position and heading must be finite".to_string())
+            }
+        }
+    }
+}
+
+fn finite_indexed(key: &str, i: usize, v: f64) -> Result<f64, Error> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::Input {
+            field: format!("ugv.path[{i}].{key}"),
+            value: v,
+            allowed: "a finite number".to_string(),
+        })
+    }
+}
+
+fn check_settings(s: &Settings) -> Result<(), Error> {
+    let pos = |k: &str, v: f64| -> Result<(), Error> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::input(k, v, "a finite number > 0"))
+        }
+    };
+    let unit = |k: &str, v: f64, hi: f64| -> Result<(), Error> {
+        if v.is_finite() && v > 0.0 && v < hi {
+            Ok(())
+        } else {
+            Err(Error::Input {
+                field: k.to_string(),
+                value: v,
+                allowed: format!("0 < value < {hi}"),
+            })
+        }
+    };
+    if s.max_iterations == 0 {
+        return Err(Error::input("solver.max_iterations", 0.0, "at least 1"));
+    }
+    pos("solver.tolerance", s.tolerance)?;
+    pos("solver.stage_tolerance", s.stage_tolerance)?;
+    unit("solver.armijo_c", s.armijo_c, 0.5)?;
+    unit("solver.armijo_beta", s.armijo_beta, 1.0)?;
+    pos("solver.eps_initial", s.eps_initial)?;
+    pos("solver.eps_final", s.eps_final)?;
+    if s.eps_final > s.eps_initial {
+        return Err(Error::input(
+            "solver.eps_final",
+            s.eps_final,
+            "<= solver.eps_initial",
+        ));
+    }
+    unit("solver.eps_factor", s.eps_factor, 1.0)?;
+    pos("solver.delta_initial", s.delta_initial)?;
+    unit("solver.delta_factor", s.delta_factor, 1.0 + 1e-12)?;
+    pos("solver.kappa", s.kappa)?;
+    pos("solver.violation_weight", s.violation_weight)?;
+    pos(
+        "solver.feasibility_tracking_scale",
+        s.feasibility_tracking_scale,
+    )?;
+    pos("solver.feasibility_eps_final", s.feasibility_eps_final)?;
+    Ok(())
+}

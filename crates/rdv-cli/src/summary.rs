@@ -1,0 +1,176 @@
+//! The run summary: a JSON object (documented in README.md) and the human
+//! text the CLI prints.
+
+use crate::run::Solution;
+use rdv_core::constraints::CONSTRAINTS;
+use rdv_core::pronto::Status;
+use serde_json::{json, Map, Value};
+
+/// Whether a status counts as converged.
+pub fn converged(status: &Status) -> bool {
+    matches!(status, Status::Converged)
+}
+
+/// The summary JSON of a solution. With `include_timing = false` the
+/// wall-clock solve time is omitted (for byte-identical logs).
+pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
+    let o = &sol.outcome;
+    let mut max_violation = Map::new();
+    let mut active_fraction = Map::new();
+    let mut violations = Vec::new();
+    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
+        max_violation.insert(
+            info.name.to_string(),
+            json!(finite_or_null(st.worst_violation)),
+        );
+        let frac = if st.applicable_knots > 0 {
+            st.active_knots as f64 / st.applicable_knots as f64
+        } else {
+            0.0
+        };
+        active_fraction.insert(info.name.to_string(), json!(frac));
+        if st.violated_knots > 0 {
+            violations.push(json!({
+                "constraint": info.name,
+                "unit": info.unit,
+                "worst": finite_or_null(st.worst_violation),
+                "worst_time_s": sol.problem.time(st.worst_knot),
+                "knots": st.violated_knots,
+                "first_time_s": sol.problem.time(st.first_violated),
+                "last_time_s": sol.problem.time(st.last_violated),
+            }));
+        }
+    }
+    let errors = sol.rendezvous.map(|r| {
+        json!({
+            "e_x_m": r.e_x,
+            "e_y_m": r.e_y,
+            "e_chi_deg": r.e_chi.to_degrees(),
+            "e_v_mps": r.e_v,
+        })
+    });
+    let mut v = json!({
+        "scenario": sol.scenario.name,
+        "kaggr": sol.k_aggr,
+        "status": o.status.name(),
+        "status_detail": format!("{:?}", o.status),
+        "converged": converged(&o.status),
+        "iterations": o.iterations,
+        "feasibility_iterations": o.feasibility_iterations,
+        "stages": o.stages,
+        "cost": finite_or_null(o.cost),
+        "barrier": finite_or_null(o.barrier),
+        "newton_decrement": finite_or_null(o.decrement),
+        "rendezvous_time_s": sol.rendezvous.map(|r| r.time),
+        "predicted_rendezvous_time_s": sol.problem.descent.rendezvous_time,
+        "errors_at_rendezvous": errors,
+        "max_violation": max_violation,
+        "active_fraction": active_fraction,
+        "violations": violations,
+        "dynamics_gap": finite_or_null(sol.dynamics_gap),
+        "dt_s": sol.problem.dt,
+        "knots": sol.t.len(),
+        "horizon_s": sol.t.last().copied().unwrap_or(0.0),
+    });
+    if include_timing {
+        if let Some(m) = v.as_object_mut() {
+            m.insert("solve_time_s".to_string(), json!(sol.solve_time));
+        }
+    }
+    v
+}
+
+fn finite_or_null(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// The human summary printed after a solve.
+pub fn human_summary(sol: &Solution) -> String {
+    use std::fmt::Write;
+    let o = &sol.outcome;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "scenario        {} (k_aggr = {})",
+        sol.scenario.name, sol.k_aggr
+    );
+    let _ = writeln!(s, "status          {} ({:?})", o.status.name(), o.status);
+    let _ = writeln!(
+        s,
+        "iterations      {} ({} feasibility), {} barrier stages",
+        o.iterations, o.feasibility_iterations, o.stages
+    );
+    let _ = writeln!(s, "solve time      {:.3} s", sol.solve_time);
+    let _ = writeln!(
+        s,
+        "cost            {:.6} (barrier {:.3e}, decrement {:.2e})",
+        o.cost, o.barrier, o.decrement
+    );
+    let _ = writeln!(
+        s,
+        "grid            {} knots, dt = {} s",
+        sol.t.len(),
+        sol.problem.dt
+    );
+    let _ = writeln!(
+        s,
+        "predicted T_r,d {:.3} s after t_m",
+        sol.problem.descent.rendezvous_time
+    );
+    match sol.rendezvous {
+        Some(r) => {
+            let _ = writeln!(s, "rendezvous      {:.3} s after t_m", r.time);
+            let _ = writeln!(
+                s,
+                "  errors        e_x {:.3} m, e_y {:.3} m, e_chi {:.3} deg, e_v {:.3} m/s",
+                r.e_x,
+                r.e_y,
+                r.e_chi.to_degrees(),
+                r.e_v
+            );
+        }
+        None => {
+            let _ = writeln!(s, "rendezvous      none within the horizon");
+        }
+    }
+    let dt = sol.problem.dt;
+    let mut any_active = false;
+    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
+        if st.active_knots > 0 {
+            if !any_active {
+                let _ = writeln!(s, "active constraints (within 0.1 % of range)");
+                any_active = true;
+            }
+            let _ = writeln!(
+                s,
+                "  {:22} {:7.1} s",
+                info.name,
+                st.active_knots as f64 * dt
+            );
+        }
+    }
+    let mut any_violated = false;
+    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
+        if st.violated_knots > 0 {
+            if !any_violated {
+                let _ = writeln!(s, "violated constraints");
+                any_violated = true;
+            }
+            let _ = writeln!(
+                s,
+                "  {:22} worst {:.4} {} at t = {:.1} s, on {} knots in [{:.1}, {:.1}] s",
+                info.name,
+                st.worst_violation,
+                info.unit,
+                sol.problem.time(st.worst_knot),
+                st.violated_knots,
+                sol.problem.time(st.first_violated),
+                sol.problem.time(st.last_violated)
+            );
+        }
+    }
+    if !any_violated {
+        let _ = writeln!(s, "violated constraints: none");
+    }
+    s
+}

@@ -1,0 +1,57 @@
+//! Once the workspace exists, `solve` allocates nothing (issue 3): a
+//! counting global allocator sees zero allocations during the solve.
+
+use rdv_core::problem::Problem;
+use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, Workspace};
+use rdv_core::scenario::Scenario;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwards to the system allocator with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwards to the system allocator with the caller's pointer and layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwards to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn solve_allocates_nothing() {
+    // turn90 exercises the feasibility phase too; a budget keeps it short
+    for (sc, k) in [(Scenario::straight(), 0.5), (Scenario::turn90(), 0.5)] {
+        let p = Problem::new(&sc, k).expect("valid");
+        let mut knots = vec![Knot::default(); p.knots()];
+        let mut log = vec![IterationRecord::default(); 100];
+        let mut ws = Workspace::new(&mut knots, &mut log);
+        let settings = Settings {
+            max_iterations: 60,
+            ..Settings::default()
+        };
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let out = solve(&p, &settings, &mut ws, &mut Silent);
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert!(
+            matches!(out.status, Status::Converged | Status::IterationLimit),
+            "{:?}",
+            out.status
+        );
+        assert!(out.iterations > 0);
+        assert_eq!(after - before, 0, "allocations during solve");
+    }
+}

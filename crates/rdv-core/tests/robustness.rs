@@ -1,0 +1,63 @@
+//! Property-based robustness of the solver (issue 3): random winds, heights,
+//! aggressiveness and steps on the straight path never panic, always give a
+//! status, and any returned trajectory satisfies the dynamics; non-finite
+//! inputs are rejected with the field named.
+
+#![allow(clippy::unwrap_used)]
+
+use proptest::prelude::*;
+use rdv_core::problem::Problem;
+use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, Workspace};
+use rdv_core::scenario::Scenario;
+use rdv_core::solution::dynamics_gap;
+use rdv_core::wind::Wind;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_straight_cases_always_return_a_status(
+        wind_speed in 0.0f64..8.0,
+        wind_dir in -3.2f64..3.2,
+        height in 20.0f64..120.0,
+        k_aggr in 0.0f64..=1.0,
+        dt in 0.05f64..0.2,
+    ) {
+        let mut sc = Scenario::straight();
+        sc.wind = Wind { north: wind_speed * wind_dir.cos(), east: wind_speed * wind_dir.sin(), down: 0.0 };
+        sc.uav0.position[2] = -height;
+        sc.dt = dt;
+        let p = Problem::new(&sc, k_aggr).unwrap();
+        let mut knots = vec![Knot::default(); p.knots()];
+        let mut log = vec![IterationRecord::default(); 64];
+        let mut ws = Workspace::new(&mut knots, &mut log);
+        // a budget keeps the property test short; any status is acceptable
+        let settings = Settings { max_iterations: 25, ..Settings::default() };
+        let out = solve(&p, &settings, &mut ws, &mut Silent);
+        match out.status {
+            Status::NumericalFailure { .. } | Status::InvalidSetup(_) => {}
+            _ => {
+                let gap = dynamics_gap(&p, ws.knots());
+                prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
+                prop_assert!(out.cost.is_finite());
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_numbers_are_rejected(which in 0usize..8, bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]) {
+        let mut sc = Scenario::straight();
+        let field = match which {
+            0 => { sc.wind.north = bad; "wind.north" }
+            1 => { sc.uav.mass = bad; "uav.mass" }
+            2 => { sc.uav0.position[2] = bad; "uav0.down" }
+            3 => { sc.dt = bad; "dt" }
+            4 => { sc.limits.roll_max = bad; "limits.roll_max" }
+            5 => { sc.weights.q[3] = bad; "weights.q[3]" }
+            6 => { sc.v_f = bad; "v_f" }
+            _ => { sc.s_f = bad; "s_f" }
+        };
+        let e = Problem::new(&sc, 0.5).unwrap_err();
+        prop_assert_eq!(e.field, field);
+    }
+}

@@ -1,0 +1,312 @@
+//! PRONTO solver tests (issue 3): every paper case converges to a feasible,
+//! dynamically consistent trajectory; quadratic convergence; the paper's
+//! qualitative behaviour; budgets; bad input.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use rdv_core::constraints::CONSTRAINTS;
+use rdv_core::model::{input, state};
+use rdv_core::problem::Problem;
+use rdv_core::pronto::{
+    solve, Environment, IterationRecord, Knot, Outcome, Settings, Silent, Status, Workspace,
+};
+use rdv_core::scenario::Scenario;
+use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
+
+struct Solved {
+    problem: Problem,
+    outcome: Outcome,
+    knots: Vec<Knot>,
+    log: Vec<IterationRecord>,
+}
+
+fn run(sc: &Scenario, k_aggr: f64, settings: &Settings, env: &mut dyn Environment) -> Solved {
+    let problem = Problem::new(sc, k_aggr).unwrap();
+    let mut knots = vec![Knot::default(); problem.knots()];
+    let mut log = vec![IterationRecord::default(); 2000];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let outcome = solve(&problem, settings, &mut ws, env);
+    let n_log = ws.log().len();
+    let n = ws.knots().len();
+    knots.truncate(n);
+    log.truncate(n_log);
+    Solved {
+        problem,
+        outcome,
+        knots,
+        log,
+    }
+}
+
+fn solved(sc: &Scenario, k_aggr: f64) -> Solved {
+    run(sc, k_aggr, &Settings::default(), &mut Silent)
+}
+
+/// Status converged, dynamics gaps below 1e-9, every constraint within 1e-6
+/// (scaled) except what turn90's initial state forces, which is reported.
+fn check_case(sc: &Scenario, k_aggr: f64, forced: bool) -> Solved {
+    let s = solved(sc, k_aggr);
+    assert_eq!(s.outcome.status, Status::Converged, "{:?}", s.outcome);
+    let gap = dynamics_gap(&s.problem, &s.knots);
+    assert!(gap < 1e-9, "dynamics gap {gap:e}");
+    let report = ConstraintReport::new(&s.problem, &s.knots);
+    for (info, st) in CONSTRAINTS.iter().zip(report.stats.iter()) {
+        if forced && info.name == "airspeed_max" {
+            // the initial airspeed (22.5 m/s) is above v_max: violated for
+            // the ~2.1 s it takes to slow down at zero thrust, and reported
+            assert!(st.violated_knots > 0 && st.worst_violation > 2.0);
+            assert!(
+                s.problem.time(st.last_violated) < 2.5,
+                "violated until {}",
+                s.problem.time(st.last_violated)
+            );
+            assert!(st.worst_violation < 2.6, "{} m/s", st.worst_violation);
+        } else {
+            assert!(
+                st.worst_scaled < 1e-6,
+                "{}: scaled {:e} at knot {}",
+                info.name,
+                st.worst_scaled,
+                st.worst_knot
+            );
+        }
+    }
+    s
+}
+
+macro_rules! case {
+    ($name:ident, $sc:expr, $k:expr, $forced:expr) => {
+        #[test]
+        fn $name() {
+            check_case(&$sc, $k, $forced);
+        }
+    };
+}
+
+case!(straight_k0, Scenario::straight(), 0.0, false);
+case!(straight_k025, Scenario::straight(), 0.25, false);
+case!(straight_k05, Scenario::straight(), 0.5, false);
+case!(straight_k075, Scenario::straight(), 0.75, false);
+case!(straight_k1, Scenario::straight(), 1.0, false);
+case!(turn90_k0, Scenario::turn90(), 0.0, true);
+case!(turn90_k025, Scenario::turn90(), 0.25, true);
+case!(turn90_k05, Scenario::turn90(), 0.5, true);
+case!(turn90_k075, Scenario::turn90(), 0.75, true);
+case!(turn90_k1, Scenario::turn90(), 1.0, true);
+
+#[test]
+fn newton_decrement_converges_quadratically() {
+    let s = solved(&Scenario::straight(), 0.5);
+    assert_eq!(s.outcome.status, Status::Converged);
+    // the Newton decrements of the last stage, down to the final one
+    let last = s.log.last().unwrap();
+    let merit = (last.cost + last.barrier).abs();
+    let mut d: Vec<f64> = s
+        .log
+        .iter()
+        .filter(|r| r.stage == last.stage)
+        .map(|r| r.decrement)
+        .collect();
+    d.push(s.outcome.decrement);
+    eprintln!("decrements of the last stage: {d:?} (merit {merit})");
+    let n = d.len();
+    assert!(n >= 3, "{d:?}");
+    assert!(
+        d[n - 1] / merit < 1e-10,
+        "final relative decrement {:e}",
+        d[n - 1] / merit
+    );
+    // the last two steps: d_{i+1} <= C d_i^2 with a modest C
+    for i in n - 3..n - 1 {
+        let c = d[i + 1] / (d[i] * d[i]);
+        assert!(
+            c < 1e3,
+            "d[{}] = {:e} -> {:e}: C = {c:e}",
+            i,
+            d[i],
+            d[i + 1]
+        );
+    }
+}
+
+fn straight_rendezvous(k: f64) -> (Solved, Rendezvous) {
+    let s = solved(&Scenario::straight(), k);
+    assert_eq!(s.outcome.status, Status::Converged);
+    let r = rendezvous(&s.problem, &s.knots).expect("a rendezvous");
+    (s, r)
+}
+
+#[test]
+fn paper_behaviour_on_the_straight_line() {
+    let ks = [0.0, 0.25, 0.5, 0.75, 1.0];
+    let runs: Vec<(Solved, Rendezvous)> = ks.iter().map(|&k| straight_rendezvous(k)).collect();
+    // rendezvous time decreases strictly with k_aggr
+    for w in runs.windows(2) {
+        assert!(
+            w[1].1.time < w[0].1.time,
+            "{} then {}",
+            w[0].1.time,
+            w[1].1.time
+        );
+    }
+    // k_aggr = 0: smooth, close to the prediction, no constraint within 1 % of its range before rendezvous
+    let (s0, r0) = &runs[0];
+    assert!(
+        (r0.time - s0.problem.descent.rendezvous_time).abs() < 2.0,
+        "{} vs {}",
+        r0.time,
+        s0.problem.descent.rendezvous_time
+    );
+    let t_r = s0.problem.descent.spec.t_m + r0.time;
+    let before: Vec<Knot> = s0
+        .knots
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| s0.problem.time(*k) < t_r)
+        .map(|(_, kn)| *kn)
+        .collect();
+    let report = ConstraintReport::new(&s0.problem, &before);
+    for (info, st) in CONSTRAINTS.iter().zip(report.stats.iter()) {
+        assert!(
+            st.worst_scaled < -0.01,
+            "{} comes within {:e} of its bound",
+            info.name,
+            -st.worst_scaled
+        );
+    }
+    // k_aggr = 1: thrust at its lower bound for most of the descent; no overshoot below the UGV
+    let (s1, r1) = &runs[4];
+    let t_m = s1.problem.descent.spec.t_m;
+    let descent: Vec<&Knot> = s1
+        .knots
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| (t_m..t_m + r1.time).contains(&s1.problem.time(*k)))
+        .map(|(_, kn)| kn)
+        .collect();
+    let at_bound = descent
+        .iter()
+        .filter(|kn| kn.u[input::THRUST] < 1e-3 * s1.problem.limits.thrust_max)
+        .count();
+    let fraction = at_bound as f64 / descent.len() as f64;
+    eprintln!(
+        "k_aggr = 1: thrust at its lower bound on {:.0} % of the descent",
+        100.0 * fraction
+    );
+    assert!(fraction > 0.5, "{fraction}");
+    let highest = s1
+        .knots
+        .iter()
+        .map(|kn| kn.x[state::EZ])
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(highest <= 1e-6, "e_z reaches {highest:e}");
+}
+
+#[test]
+fn iteration_budget_returns_best_so_far() {
+    let settings = Settings {
+        max_iterations: 3,
+        ..Settings::default()
+    };
+    let s = run(&Scenario::straight(), 0.5, &settings, &mut Silent);
+    assert_eq!(s.outcome.status, Status::IterationLimit);
+    assert!(s.outcome.iterations <= 3);
+    assert!(dynamics_gap(&s.problem, &s.knots) < 1e-9);
+    assert!(s.outcome.cost.is_finite());
+}
+
+/// A clock that advances by a fixed amount on every reading.
+struct TickingClock {
+    now: f64,
+    tick: f64,
+}
+impl Environment for TickingClock {
+    fn now(&mut self) -> Option<f64> {
+        self.now += self.tick;
+        Some(self.now)
+    }
+}
+
+#[test]
+fn time_budget_with_injected_clock() {
+    let settings = Settings {
+        max_time: 0.010,
+        ..Settings::default()
+    };
+    let mut clock = TickingClock {
+        now: 0.0,
+        tick: 0.001,
+    };
+    let s = run(&Scenario::straight(), 0.5, &settings, &mut clock);
+    assert_eq!(s.outcome.status, Status::TimeLimit);
+    // within budget plus one iteration (each iteration reads the clock a few times)
+    assert!(s.outcome.iterations <= 10, "{}", s.outcome.iterations);
+    assert!(dynamics_gap(&s.problem, &s.knots) < 1e-9);
+}
+
+#[test]
+fn time_budget_with_real_clock() {
+    struct Wall(std::time::Instant);
+    impl Environment for Wall {
+        fn now(&mut self) -> Option<f64> {
+            Some(self.0.elapsed().as_secs_f64())
+        }
+    }
+    let settings = Settings {
+        max_time: 0.010,
+        ..Settings::default()
+    };
+    let start = std::time::Instant::now();
+    let s = run(
+        &Scenario::straight(),
+        0.5,
+        &settings,
+        &mut Wall(std::time::Instant::now()),
+    );
+    assert_eq!(s.outcome.status, Status::TimeLimit);
+    // one iteration is well under a second on any machine this runs on
+    assert!(start.elapsed().as_secs_f64() < 0.010 + 1.0);
+    assert!(s
+        .log
+        .iter()
+        .all(|r| r.elapsed <= s.log.last().unwrap().elapsed));
+}
+
+#[test]
+fn workspace_too_small_is_a_status() {
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut knots = vec![Knot::default(); 10];
+    let mut log = vec![];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let out = solve(&p, &Settings::default(), &mut ws, &mut Silent);
+    assert!(matches!(out.status, Status::InvalidSetup(_)));
+}
+
+#[test]
+fn non_finite_input_is_rejected_with_the_field_named() {
+    let mut sc = Scenario::straight();
+    sc.wind.east = f64::NAN;
+    let e = Problem::new(&sc, 0.5).unwrap_err();
+    assert_eq!(e.field, "wind.east");
+    let mut sc = Scenario::straight();
+    sc.uav.mass = f64::INFINITY;
+    assert_eq!(Problem::new(&sc, 0.5).unwrap_err().field, "uav.mass");
+    assert_eq!(
+        Problem::new(&Scenario::straight(), 1.5).unwrap_err().field,
+        "k_aggr"
+    );
+    assert_eq!(
+        Problem::new(&Scenario::straight(), f64::NAN)
+            .unwrap_err()
+            .field,
+        "k_aggr"
+    );
+    let mut sc = Scenario::straight();
+    sc.dt = 0.0;
+    assert_eq!(Problem::new(&sc, 0.5).unwrap_err().field, "dt");
+    let mut sc = Scenario::straight();
+    sc.limits.airspeed_max = sc.limits.airspeed_min;
+    let e = Problem::new(&sc, 0.5).unwrap_err();
+    assert_eq!(e.field, "limits.airspeed_max");
+    assert!(e.to_string().contains("limits.airspeed_max"));
+}

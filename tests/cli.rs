@@ -1,0 +1,403 @@
+//! End-to-end tests of the `rdv` binary (issue 4): the newcomer's path, MCAP
+//! output, determinism, sweep = solve, and every bad-input case.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn rdv() -> Command {
+    Command::cargo_bin("rdv").unwrap()
+}
+
+fn scenarios() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn newcomer_solve_writes_progress_summary_and_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["solve", "--kaggr", "0.5"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stdout.contains("status          converged"), "{stdout}");
+    assert!(stdout.contains("rendezvous      "), "{stdout}");
+    assert!(
+        stderr.contains("decrement"),
+        "progress lines on stderr: {stderr}"
+    );
+    let log = dir.path().join("straight_k0.50.mcap");
+    assert!(log.metadata().unwrap().len() > 1000);
+    // rdv inspect verifies and agrees on the channels
+    let insp = rdv()
+        .args(["inspect", log.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(insp.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&insp.stdout);
+    for topic in ["/tf/uav", "/tf/ugv", "/scene", "/rdv/state", "/rdv/solver"] {
+        assert!(text.contains(topic), "{text}");
+    }
+    assert!(text.contains("foxglove.FrameTransform") && text.contains("foxglove.SceneUpdate"));
+}
+
+#[test]
+fn identical_runs_give_byte_identical_logs_and_summary_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut logs = Vec::new();
+    for name in ["a.mcap", "b.mcap"] {
+        let p = dir.path().join(name);
+        let s = dir.path().join(format!("{name}.json"));
+        let st = rdv()
+            .args([
+                "solve",
+                "--kaggr",
+                "1",
+                "--quiet",
+                "--out",
+                p.to_str().unwrap(),
+                "--summary-json",
+                s.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(st.status.code(), Some(0));
+        logs.push(std::fs::read(&p).unwrap());
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&s).unwrap()).unwrap();
+        for key in [
+            "scenario",
+            "kaggr",
+            "status",
+            "converged",
+            "iterations",
+            "cost",
+            "newton_decrement",
+            "rendezvous_time_s",
+            "predicted_rendezvous_time_s",
+            "errors_at_rendezvous",
+            "max_violation",
+            "active_fraction",
+            "solve_time_s",
+            "dt_s",
+            "knots",
+        ] {
+            assert!(v.get(key).is_some(), "summary lacks {key}");
+        }
+        assert_eq!(v["converged"], true);
+        assert!(v["errors_at_rendezvous"]["e_chi_deg"].is_number());
+    }
+    assert!(logs[0] == logs[1], "logs differ");
+}
+
+#[test]
+fn summary_json_to_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["solve", "--kaggr", "0", "--quiet", "--summary-json", "-"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["scenario"], "straight");
+    assert_eq!(v["kaggr"], 0.0);
+    let t = v["rendezvous_time_s"].as_f64().unwrap();
+    let td = v["predicted_rendezvous_time_s"].as_f64().unwrap();
+    assert!((t - td).abs() < 2.0);
+}
+
+fn sweep_equals_solve(scenario: &str, ks: &[&str], extra: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    let file = scenarios().join(format!("{scenario}.toml"));
+    let kl = ks.join(",");
+    let mut args = vec![
+        "sweep",
+        "--scenario",
+        file.to_str().unwrap(),
+        "--kaggr",
+        &kl,
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = rdv().args(&args).output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("T_r,d"), "{table}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), ks.len());
+    for (k, row) in ks.iter().zip(rows) {
+        let cols: Vec<&str> = row.split(',').collect();
+        let mut sargs = vec![
+            "solve",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--kaggr",
+            k,
+            "--quiet",
+            "--summary-json",
+            "-",
+        ];
+        let mcap = dir.path().join(format!("{k}.mcap"));
+        sargs.extend_from_slice(&["--out", mcap.to_str().unwrap()]);
+        sargs.extend_from_slice(extra);
+        let s = rdv().args(&sargs).output().unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&s.stdout).unwrap();
+        let cost: f64 = cols[3].parse().unwrap();
+        assert!(
+            (cost - v["cost"].as_f64().unwrap()).abs() <= 1e-9 * cost.abs(),
+            "k {k}: {cost} vs {}",
+            v["cost"]
+        );
+        assert_eq!(
+            cols[2].parse::<u64>().unwrap(),
+            v["iterations"].as_u64().unwrap()
+        );
+        let t: f64 = cols[5].parse().unwrap();
+        assert!((t - v["rendezvous_time_s"].as_f64().unwrap()).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn sweep_straight_equals_solve() {
+    sweep_equals_solve("straight", &["0", "0.25", "0.5", "0.75", "1"], &[]);
+}
+
+#[test]
+fn sweep_turn90_equals_solve() {
+    sweep_equals_solve("turn90", &["0", "0.25", "0.5", "0.75", "1"], &[]);
+}
+
+/// Runs `rdv solve` on a scenario text (or flags) in a fresh directory and
+/// checks: exit code 2, one message naming `needle`, and no file left behind.
+fn bad(text: Option<&str>, extra: &[&str], needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args: Vec<String> = vec!["solve".into(), "--quiet".into()];
+    if let Some(t) = text {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, t).unwrap();
+        args.push("--scenario".into());
+        args.push(p.to_str().unwrap().into());
+    }
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let before = files_in(dir.path());
+    let out = rdv().current_dir(dir.path()).args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "message lacks {n:?}: {err}");
+    }
+    assert_eq!(err.trim().lines().count(), 1, "one message: {err}");
+    assert_eq!(files_in(dir.path()), before, "files left behind");
+}
+
+fn straight_with(from: &str, to: &str) -> String {
+    let s = std::fs::read_to_string(scenarios().join("straight.toml")).unwrap();
+    assert!(s.contains(from), "{from}");
+    s.replacen(from, to, 1)
+}
+
+#[test]
+fn missing_file() {
+    bad(
+        None,
+        &["--scenario", "no/such/file.toml"],
+        &["no/such/file.toml"],
+    );
+}
+
+#[test]
+fn toml_syntax_error_shows_line_and_column() {
+    bad(
+        Some(&straight_with("mass_kg = 1.56", "mass_kg = = 1.56")),
+        &[],
+        &["line 10", "column"],
+    );
+}
+
+#[test]
+fn unknown_key() {
+    bad(
+        Some(&straight_with(
+            "mass_kg = 1.56",
+            "mass_kg = 1.56\nmas_kg = 2.0",
+        )),
+        &[],
+        &["unknown field `mas_kg`"],
+    );
+}
+
+#[test]
+fn missing_key() {
+    bad(
+        Some(&straight_with("wing_area_m2 = 0.2589\n", "")),
+        &[],
+        &["missing field `wing_area_m2`"],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    bad(
+        Some(&straight_with("mass_kg = 1.56", "mass_kg = \"heavy\"")),
+        &[],
+        &["mass_kg"],
+    );
+}
+
+#[test]
+fn negative_mass() {
+    bad(
+        Some(&straight_with("mass_kg = 1.56", "mass_kg = -1.0")),
+        &[],
+        &["uav.mass_kg", "-1", "> 0"],
+    );
+}
+
+#[test]
+fn non_finite_value() {
+    bad(
+        Some(&straight_with("north_m_s = -4.33", "north_m_s = nan")),
+        &[],
+        &["wind.north_m_s", "finite"],
+    );
+    bad(
+        Some(&straight_with("mass_kg = 1.56", "mass_kg = inf")),
+        &[],
+        &["uav.mass_kg", "finite"],
+    );
+}
+
+#[test]
+fn huge_value() {
+    bad(
+        Some(&straight_with("dt_s = 0.1", "dt_s = 1e300")),
+        &[],
+        &["grid.dt_s", "dt <= 1 s"],
+    );
+}
+
+#[test]
+fn kaggr_out_of_range() {
+    bad(
+        None,
+        &["--kaggr", "1.5"],
+        &["--kaggr", "1.5", "0 <= k_aggr <= 1"],
+    );
+    bad(None, &["--kaggr", "nan"], &["--kaggr"]);
+}
+
+#[test]
+fn zero_dt() {
+    bad(None, &["--dt", "0"], &["--dt", "0 < dt <= 1 s"]);
+    bad(
+        Some(&straight_with("dt_s = 0.1", "dt_s = 0.0")),
+        &[],
+        &["grid.dt_s"],
+    );
+}
+
+#[test]
+fn airspeed_bounds_inverted() {
+    bad(
+        Some(&straight_with(
+            "airspeed_max_m_s = 20.0",
+            "airspeed_max_m_s = 12.0",
+        )),
+        &[],
+        &["limits.airspeed_max_m_s", "limits.airspeed_min_m_s"],
+    );
+}
+
+#[test]
+fn empty_path() {
+    let s = straight_with("[[ugv.path]]                  # longer than the UGV drives within any horizon\ntype = \"straight\"\nlength_m = 5000.0\n", "");
+    let s = s.replacen(
+        "curvature_transition_m = 10.0",
+        "curvature_transition_m = 10.0\npath = []",
+        1,
+    );
+    bad(Some(&s), &[], &["ugv.path", "at least one segment"]);
+}
+
+#[test]
+fn zero_radius_arc() {
+    let s = std::fs::read_to_string(scenarios().join("turn90.toml"))
+        .unwrap()
+        .replacen("radius_m = 35.0", "radius_m = 0.0", 1);
+    bad(Some(&s), &[], &["ugv.path[1].radius_m", "> 0"]);
+}
+
+#[test]
+fn unwritable_output() {
+    bad(
+        None,
+        &["--out", "/nonexistent-dir/x.mcap"],
+        &["/nonexistent-dir/x.mcap"],
+    );
+    bad(
+        None,
+        &["--summary-json", "/nonexistent-dir/s.json"],
+        &["/nonexistent-dir/s.json"],
+    );
+}
+
+#[test]
+fn scenario_and_check_commands() {
+    for name in ["straight", "turn90"] {
+        let out = rdv().args(["scenario", "--name", name]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.toml");
+        std::fs::write(&p, &out.stdout).unwrap();
+        let chk = rdv().args(["check", p.to_str().unwrap()]).output().unwrap();
+        assert_eq!(
+            chk.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&chk.stderr)
+        );
+    }
+    let out = rdv().args(["scenario", "--name", "loop"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn budget_exhausted_exits_3_with_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["solve", "--quiet", "--max-iter", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("iteration_limit"));
+    assert!(dir.path().join("straight_k0.50.mcap").exists());
+}

@@ -1,0 +1,141 @@
+//! Scenario files (issue 4): the shipped files equal the core's presets, and
+//! random mutations of a valid file never crash the tools: each either
+//! solves or is rejected with a named error.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use proptest::prelude::*;
+use rdv_cli::run::{solve_scenario, Overrides};
+use rdv_cli::scenario_file::{ScenarioFile, STRAIGHT_TOML, TURN90_TOML};
+use rdv_cli::Error;
+use rdv_core::pronto::Settings;
+use rdv_core::scenario::Scenario;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
+}
+
+#[test]
+fn shipped_files_equal_the_core_presets() {
+    for (text, preset) in [
+        (STRAIGHT_TOML, Scenario::straight()),
+        (TURN90_TOML, Scenario::turn90()),
+    ] {
+        let (sc, settings) = ScenarioFile::parse(text, "test")
+            .unwrap()
+            .to_core()
+            .unwrap();
+        assert_eq!(settings, Settings::default());
+        assert_eq!(sc.path.segments().len(), preset.path.segments().len());
+        for (a, b) in sc.path.segments().iter().zip(preset.path.segments()) {
+            assert!(close(a.length(), b.length()) && close(a.curvature(), b.curvature()));
+        }
+        assert!(close(sc.path.heading0, preset.path.heading0));
+        assert!(close(sc.uav0.course, preset.uav0.course));
+        assert!(close(sc.limits.roll_max, preset.limits.roll_max));
+        assert!(close(
+            sc.limits.flight_path_min,
+            preset.limits.flight_path_min
+        ));
+        assert!(close(sc.limits.roll_rate_max, preset.limits.roll_rate_max));
+        assert!(close(sc.limits.dock_course, preset.limits.dock_course));
+        assert!(close(sc.v_f, preset.v_f));
+        assert_eq!(
+            (sc.uav, sc.wind, sc.weights, sc.horizon),
+            (preset.uav, preset.wind, preset.weights, preset.horizon)
+        );
+        assert_eq!(
+            (sc.dt, sc.t_m, sc.s_f, sc.v0, sc.ugv_speed0),
+            (
+                preset.dt,
+                preset.t_m,
+                preset.s_f,
+                preset.v0,
+                preset.ugv_speed0
+            )
+        );
+    }
+    // the TOML round trip keeps every value
+    let f = ScenarioFile::parse(STRAIGHT_TOML, "test").unwrap();
+    assert_eq!(ScenarioFile::parse(&f.to_toml(), "again").unwrap(), f);
+}
+
+/// One random edit of a scenario text.
+fn mutate(text: &str, op: usize, line: usize, value: &str) -> String {
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    if lines.is_empty() {
+        return String::new();
+    }
+    let i = line % lines.len();
+    match op % 6 {
+        0 => {
+            lines.remove(i);
+        }
+        1 => {
+            let l = lines[i].clone();
+            lines.insert(i, l);
+        }
+        2 => {
+            // retype or replace the value of a key
+            if let Some((k, _)) = lines[i].split_once('=') {
+                lines[i] = format!("{k}= {value}");
+            }
+        }
+        3 => {
+            // perturb a number
+            if let Some((k, v)) = lines[i].split_once('=') {
+                let v = v.split('#').next().unwrap_or("").trim();
+                if let Ok(x) = v.parse::<f64>() {
+                    lines[i] = format!("{k}= {}", x * -3.7 + 1e-3);
+                }
+            }
+        }
+        4 => {
+            let cut: String = lines.join("\n").chars().take(i * 7).collect();
+            return cut;
+        }
+        _ => {
+            lines.insert(i, format!("extra_key = {value}"));
+        }
+    }
+    lines.join("\n")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_scenarios_solve_or_fail_with_a_named_error(
+        op in 0usize..6,
+        line in 0usize..200,
+        value in prop_oneof![
+            Just("nan".to_string()), Just("inf".to_string()), Just("-inf".to_string()), Just("1e308".to_string()),
+            Just("-1e308".to_string()), Just("\"text\"".to_string()), Just("[1, 2]".to_string()), Just("0".to_string()),
+            Just("-5".to_string()), Just("true".to_string()), Just("{ a = 1 }".to_string())
+        ],
+        turn in any::<bool>(),
+    ) {
+        let base = if turn { TURN90_TOML } else { STRAIGHT_TOML };
+        let text = mutate(base, op, line, &value);
+        let result = ScenarioFile::parse(&text, "mutated").and_then(|f| {
+            // a tiny budget: this checks robustness, not convergence
+            let o = Overrides { max_iterations: Some(2), ..Overrides::default() };
+            solve_scenario(&f, &text, 0.5, &o, &mut |_| {})
+        });
+        match result {
+            Ok(sol) => {
+                // whatever the status, a returned trajectory satisfies the dynamics
+                if !matches!(sol.outcome.status, rdv_core::pronto::Status::NumericalFailure { .. }) {
+                    prop_assert!(sol.dynamics_gap < 1e-9, "gap {:e} ({:?})", sol.dynamics_gap, sol.outcome.status);
+                }
+            }
+            Err(e) => {
+                prop_assert_eq!(e.exit_code(), 2, "{}", e);
+                let msg = e.to_string();
+                prop_assert!(!msg.is_empty());
+                if let Error::Input { field, .. } = &e {
+                    prop_assert!(!field.is_empty());
+                }
+            }
+        }
+    }
+}
