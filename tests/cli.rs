@@ -238,7 +238,7 @@ fn toml_syntax_error_shows_line_and_column() {
     bad(
         Some(&straight_with("mass_kg = 1.56", "mass_kg = = 1.56")),
         &[],
-        &["line 10", "column"],
+        &["line 8, column 11"],
     );
 }
 
@@ -300,7 +300,7 @@ fn huge_value() {
     bad(
         Some(&straight_with("dt_s = 0.1", "dt_s = 1e300")),
         &[],
-        &["grid.dt_s", "dt <= 1 s"],
+        &["grid.dt_s", "1e300", "0 < dt <= 1 s"],
     );
 }
 

@@ -49,7 +49,8 @@ impl Error {
         let (key, factor) = file_key(e.field);
         let mut allowed = e.allowed.to_string();
         for (core, _) in KEYS {
-            if allowed.contains(core) {
+            // only dotted names: bare words such as `dt` also appear in prose
+            if core.contains('.') && allowed.contains(core) {
                 allowed = allowed.replace(core, file_key(core).0);
             }
         }
@@ -132,7 +133,12 @@ impl fmt::Display for Error {
                 value,
                 allowed,
             } => {
-                write!(f, "invalid {field} = {value}: allowed {allowed}")
+                let a = value.abs();
+                if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+                    write!(f, "invalid {field} = {value:e}: allowed {allowed}")
+                } else {
+                    write!(f, "invalid {field} = {value}: allowed {allowed}")
+                }
             }
             Error::Parse { origin, message } => {
                 write!(f, "cannot parse {origin}: {}", message.trim_end())

@@ -35,10 +35,10 @@ enum Command {
         /// Aggressiveness index in [0, 1].
         #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
         kaggr: f64,
-        /// Time step [s] (overrides the scenario's).
+        /// Time step \[s\] (overrides the scenario's).
         #[arg(long, allow_negative_numbers = true)]
         dt: Option<f64>,
-        /// Output MCAP file; default <scenario>_k<kaggr>.mcap.
+        /// Output MCAP file; default `SCENARIO_kK.mcap` (for example `straight_k0.50.mcap`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Write the summary JSON to FILE, or to standard output with `-`.
@@ -47,7 +47,7 @@ enum Command {
         /// Iteration budget.
         #[arg(long)]
         max_iter: Option<usize>,
-        /// Wall-clock budget [s].
+        /// Wall-clock budget \[s\].
         #[arg(long, allow_negative_numbers = true)]
         max_time: Option<f64>,
         /// No progress output.
@@ -73,7 +73,7 @@ enum Command {
         /// Write one MCAP log per run into this directory.
         #[arg(long)]
         out_dir: Option<PathBuf>,
-        /// Time step [s].
+        /// Time step \[s\].
         #[arg(long, allow_negative_numbers = true)]
         dt: Option<f64>,
         /// No progress output.

@@ -208,9 +208,21 @@ fn finite(key: &str, v: f64) -> Result<f64, Error> {
 impl ScenarioFile {
     /// Parses TOML text (syntax errors carry line and column).
     pub fn parse(text: &str, origin: &str) -> Result<Self, Error> {
-        toml::from_str(text).map_err(|e| Error::Parse {
-            origin: origin.to_string(),
-            message: e.to_string(),
+        toml::from_str(text).map_err(|e| {
+            // one line: where, then what (the parser's own text has a snippet)
+            let at = e.span().map(|span| {
+                let before = text.get(..span.start).unwrap_or("");
+                let line = before.matches('\n').count() + 1;
+                let start = before.rfind('\n').map_or(0, |i| i + 1);
+                let column = before.len() - start + 1;
+                let source = text.get(start..).unwrap_or("").lines().next().unwrap_or("");
+                let source = source.split('#').next().unwrap_or("").trim();
+                format!("line {line}, column {column} (`{source}`): ")
+            });
+            Error::Parse {
+                origin: origin.to_string(),
+                message: format!("{}{}", at.unwrap_or_default(), e.message().trim()),
+            }
         })
     }
 
@@ -402,7 +414,7 @@ impl ScenarioFile {
                         radius_m,
                         angle_deg,
                     }) => {
-                        if !(*radius_m > 0.0) {
+                        if radius_m.is_nan() || *radius_m <= 0.0 {
                             ("radius_m", *radius_m)
                         } else {
                             ("angle_deg", *angle_deg)

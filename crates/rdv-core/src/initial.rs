@@ -20,7 +20,7 @@ pub fn initial_inputs(model: &Model, uav: &UavState) -> Input {
 }
 
 /// Rolls constant inputs `u0` out from `x0` through `steps` RK4 steps of
-/// `dt` [s], calling `visit(k, x_k, u0)` for knots `k = 0..=steps`.
+/// `dt` \[s\], calling `visit(k, x_k, u0)` for knots `k = 0..=steps`.
 pub fn roll(
     model: &Model,
     x0: &State,
@@ -39,7 +39,7 @@ pub fn roll(
 }
 
 /// Rolls the initial trajectory out from the inertial initial states with
-/// step `dt` [s] into `x` (knots `0..=N`) and `u` (knots `0..N`); the grid
+/// step `dt` \[s\] into `x` (knots `0..=N`) and `u` (knots `0..N`); the grid
 /// length is `N = min(u.len(), x.len() - 1)`. Returns `N`.
 pub fn rollout(
     model: &Model,

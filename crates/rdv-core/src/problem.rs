@@ -268,9 +268,9 @@ pub struct Problem {
     pub weights: Weights,
     /// Initial UAV state (inertial).
     pub uav0: UavState,
-    /// Initial UGV speed [m/s].
+    /// Initial UGV speed \[m/s\].
     pub ugv_speed0: f64,
-    /// Time step `dt` [s].
+    /// Time step `dt` \[s\].
     pub dt: f64,
     /// Number of steps `N`; knots are `0..=N` at `t_k = k dt`.
     pub steps: usize,
@@ -372,7 +372,7 @@ impl Problem {
         self.steps + 1
     }
 
-    /// Time of knot `k` [s].
+    /// Time of knot `k` \[s\].
     pub fn time(&self, k: usize) -> f64 {
         k as f64 * self.dt
     }
@@ -388,7 +388,7 @@ impl Problem {
         }
     }
 
-    /// Desired state and input at knot time `t` [s] (SPEC 7).
+    /// Desired state and input at knot time `t` \[s\] (SPEC 7).
     pub fn desired(&self, t: f64) -> (State, Input) {
         let (x, u) = desired(&self.model, &self.descent, t);
         (State::from(x), Input::from(u))

@@ -3,7 +3,7 @@
 //! Saccon 2006 (SPEC 9).
 //!
 //! Types follow the problem / settings / workspace / result split:
-//! [`Problem`](crate::problem::Problem) defines what is solved, [`Settings`]
+//! the problem ([`crate::problem::Problem`]) defines what is solved, [`Settings`]
 //! how, [`Workspace`] holds all memory (provided by the caller, sized by the
 //! number of knots), and [`Outcome`] reports the result; the trajectory
 //! itself stays in the workspace. The solver never allocates, never panics,
@@ -25,7 +25,7 @@ pub type Gain = SMatrix<f64, NU, NX>;
 pub struct Settings {
     /// Iteration budget (Newton iterations over all stages).
     pub max_iterations: usize,
-    /// Wall-clock budget [s], read through [`Environment::now`]; infinite: none.
+    /// Wall-clock budget \[s\], read through [`Environment::now`]; infinite: none.
     pub max_time: f64,
     /// Stop the last stage when the Newton decrement `-Dh zeta` is below
     /// `tolerance * max(1, |h|)`.
@@ -295,6 +295,18 @@ impl<'a> Workspace<'a> {
     }
 }
 
+/// Where a solve spent its time \[s\] (measured with the caller's clock; zero without one).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// Linearising the dynamics (Jacobians) and the regulator's Riccati sweep.
+    pub linearisation: f64,
+    /// The search direction: cost and RK4 second derivatives, the Riccati
+    /// sweep and forward pass.
+    pub direction: f64,
+    /// The line search (projections and cost evaluations).
+    pub line_search: f64,
+}
+
 /// The result of a solve (the trajectory is in the workspace).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
@@ -318,6 +330,8 @@ pub struct Outcome {
     pub delta: f64,
     /// Seconds the solve took (0 without a clock).
     pub elapsed: f64,
+    /// Where the time went.
+    pub timing: Timing,
 }
 
 /// The solver's mutable state over one solve.
@@ -334,6 +348,7 @@ struct Pronto<'p, 'w, 'e> {
     stage: usize,
     decrement: f64,
     phase: u8,
+    timing: Timing,
 }
 
 enum Direction {
@@ -684,12 +699,15 @@ impl Pronto<'_, '_, '_> {
                 s.stage_tolerance
             };
             loop {
+                let t_start = self.elapsed();
                 if let Err(k) = self.linearise() {
                     return Err(Status::NumericalFailure {
                         phase: Phase::Linearisation,
                         knot: k,
                     });
                 }
+                let t_linearised = self.elapsed();
+                self.timing.linearisation += t_linearised - t_start;
                 let mut first_order = self.iteration < s.first_order_iterations;
                 let mut dir = self.direction(sp, first_order);
                 let uphill = matches!(dir, Direction::Found { dh } if dh >= 0.0);
@@ -712,6 +730,8 @@ impl Pronto<'_, '_, '_> {
                         })
                     }
                 };
+                let t_direction = self.elapsed();
+                self.timing.direction += t_direction - t_linearised;
                 let decrement = -dh;
                 self.decrement = decrement;
                 if decrement <= tol * value.merit.abs().max(1.0) {
@@ -738,6 +758,7 @@ impl Pronto<'_, '_, '_> {
                     }
                     gamma *= s.armijo_beta;
                 }
+                self.timing.line_search += self.elapsed() - t_direction;
                 let Some(trial) = accepted else {
                     // no decrease left at round-off level
                     if last_stage {
@@ -847,6 +868,7 @@ pub fn solve(
         eps: settings.eps_initial,
         delta: settings.delta_initial,
         elapsed: 0.0,
+        timing: Timing::default(),
     };
     let n = problem.steps;
     if workspace.knots.len() < n + 1 {
@@ -873,6 +895,7 @@ pub fn solve(
         stage: 0,
         decrement: f64::NAN,
         phase: 0,
+        timing: Timing::default(),
     };
     for (k, kn) in solver.knots.iter_mut().enumerate().take(n + 1) {
         let (xd, ud) = problem.desired(problem.time(k));
@@ -964,6 +987,7 @@ pub fn solve(
     out.eps = sp.eps;
     out.delta = sp.delta;
     out.elapsed = solver.elapsed();
+    out.timing = solver.timing;
     workspace.log_len = solver.log_len;
     out
 }
@@ -993,7 +1017,7 @@ fn cold_start(solver: &mut Pronto<'_, '_, '_>) {
 }
 
 #[cfg(test)]
-#[allow(clippy::indexing_slicing, clippy::unwrap_used)]
+#[allow(clippy::indexing_slicing, clippy::unwrap_used, clippy::panic)]
 mod tests {
     extern crate std;
     use super::*;
@@ -1029,6 +1053,7 @@ mod tests {
             stage: 0,
             decrement: 0.0,
             phase: 2,
+            timing: Timing::default(),
         };
         let sp = StageParams {
             eps: 1e-3,

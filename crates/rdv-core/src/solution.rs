@@ -8,7 +8,7 @@ use crate::model::{state, NU, NX};
 use crate::problem::Problem;
 use crate::pronto::Knot;
 
-/// Height error above which the UAV counts as landed [m] (SPEC 7: `e_z >= -0.1 m`).
+/// Height error above which the UAV counts as landed \[m\] (SPEC 7: `e_z >= -0.1 m`).
 pub const RENDEZVOUS_HEIGHT: f64 = -0.1;
 
 /// Scaled distance to a bound within which a constraint counts as active.
@@ -17,16 +17,21 @@ pub const ACTIVE_THRESHOLD: f64 = 1e-3;
 /// The rendezvous (SPEC 7): first time after `t_m` with `e_z >= -0.1 m`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rendezvous {
-    /// Time since `t_m` [s].
+    /// Time since `t_m` \[s\].
     pub time: f64,
-    /// Longitudinal error `e_x` at that instant [m].
+    /// Longitudinal error `e_x` at that instant \[m\].
     pub e_x: f64,
-    /// Lateral error `e_y` [m].
+    /// Lateral error `e_y` \[m\].
     pub e_y: f64,
-    /// Course error `e_chi` [rad].
+    /// Course error `e_chi` \[rad\].
     pub e_chi: f64,
-    /// Speed error `e_v` [m/s].
+    /// Speed error `e_v` \[m/s\].
     pub e_v: f64,
+}
+
+/// Component `i` of a state (NaN out of range; the indices used are constants).
+fn at(x: &crate::rk4::State, i: usize) -> f64 {
+    x.get(i).copied().unwrap_or(f64::NAN)
 }
 
 /// Finds the rendezvous on the trajectory `knots` (linear interpolation
@@ -37,16 +42,16 @@ pub fn rendezvous(problem: &Problem, knots: &[Knot]) -> Option<Rendezvous> {
     for (k, kn) in knots.iter().enumerate() {
         let t = problem.time(k);
         if t > t_m {
-            let ez = kn.x[state::EZ];
+            let ez = at(&kn.x, state::EZ);
             if ez >= RENDEZVOUS_HEIGHT {
                 let (w, a) = match prev {
-                    Some((tp, pk)) if pk.x[state::EZ] < RENDEZVOUS_HEIGHT && tp >= t_m => {
-                        let ep = pk.x[state::EZ];
+                    Some((tp, pk)) if at(&pk.x, state::EZ) < RENDEZVOUS_HEIGHT && tp >= t_m => {
+                        let ep = at(&pk.x, state::EZ);
                         ((RENDEZVOUS_HEIGHT - ep) / (ez - ep), pk)
                     }
                     _ => (1.0, kn),
                 };
-                let lerp = |i: usize| a.x[i] + w * (kn.x[i] - a.x[i]);
+                let lerp = |i: usize| at(&a.x, i) + w * (at(&kn.x, i) - at(&a.x, i));
                 let ta = t - problem.dt * (1.0 - w);
                 return Some(Rendezvous {
                     time: ta - t_m,

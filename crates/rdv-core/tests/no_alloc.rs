@@ -1,6 +1,8 @@
 //! Once the workspace exists, `solve` allocates nothing (issue 3): a
 //! counting global allocator sees zero allocations during the solve.
 
+#![allow(clippy::expect_used)]
+
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, Workspace};
 use rdv_core::scenario::Scenario;
