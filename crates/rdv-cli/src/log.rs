@@ -334,6 +334,10 @@ pub struct LogContents {
     pub summary: Value,
     /// The attached scenario file.
     pub scenario_text: String,
+    /// The `/rdv/state` messages, in order.
+    pub states: Vec<Value>,
+    /// The `/rdv/solver` messages, in order.
+    pub iterations: Vec<Value>,
 }
 
 /// Reads and verifies an MCAP log written by rdv.
@@ -359,6 +363,10 @@ pub fn read_mcap(path: &Path) -> Result<LogContents, Error> {
             out.t.push(get("t"));
             out.x.push(std::array::from_fn(|i| get(state::NAMES[i])));
             out.u.push(std::array::from_fn(|i| get(input::NAMES[i])));
+            out.states.push(v);
+        } else if topic == "/rdv/solver" {
+            out.iterations
+                .push(serde_json::from_slice(&msg.data).map_err(|e| bad(e.to_string()))?);
         }
     }
     let summary = mcap::Summary::read(&bytes)

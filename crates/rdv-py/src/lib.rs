@@ -1,3 +1,211 @@
-//! Python bindings of rdv (placeholder until the Python issue lands).
+//! The native part of the Python module `rdv` (`rdv._rdv`): thin bindings
+//! over the library the CLI uses; the Python API is in `python/rdv`.
+#![allow(unsafe_code)] // pyo3's macros expand to FFI glue
 
-pub use rdv_core;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use rdv_cli::error::Error;
+use rdv_cli::log::{mcap_bytes, read_mcap as read_log, write_atomic};
+use rdv_cli::run::{solve_scenario, Overrides, Solution};
+use rdv_cli::scenario_file::ScenarioFile;
+use rdv_cli::summary::summary_json;
+use rdv_core::constraints::CONSTRAINTS;
+use serde_json::{json, Value};
+
+pyo3::create_exception!(
+    _rdv,
+    ScenarioError,
+    PyValueError,
+    "Bad input: the message names the key, the value and the allowed range (the CLI's message)."
+);
+
+fn to_py(e: Error) -> PyErr {
+    match e {
+        Error::Internal(m) => PyRuntimeError::new_err(m),
+        other => ScenarioError::new_err(other.to_string()),
+    }
+}
+
+/// A solved scenario (opaque; the Python `rdv.Solution` wraps it).
+#[pyclass(frozen)]
+struct NativeSolution {
+    inner: Solution,
+}
+
+fn solution_data(sol: &Solution) -> Value {
+    let n = sol.t.len();
+    let signals: Vec<_> = (0..n).map(|k| sol.signals(k)).collect();
+    let mut margins = serde_json::Map::new();
+    for (j, c) in CONSTRAINTS.iter().enumerate() {
+        let col: Vec<Value> = signals.iter().map(|s| num(s.margins[j])).collect();
+        margins.insert(c.name.to_string(), Value::Array(col));
+    }
+    let iterations: Vec<Value> = sol
+        .log
+        .iter()
+        .map(|r| {
+            json!({"iteration": r.iteration, "phase": r.phase, "stage": r.stage, "eps": r.eps, "delta": r.delta,
+                   "cost": num(r.cost), "barrier": num(r.barrier), "decrement": num(r.decrement), "step": r.step,
+                   "first_order": r.first_order, "worst_violation": num(r.worst_violation)})
+        })
+        .collect();
+    json!({
+        "t": sol.t,
+        "x": sol.x.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "u": sol.u.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "uav_position": signals.iter().map(|s| s.uav_position.to_vec()).collect::<Vec<_>>(),
+        "ugv_position": signals.iter().map(|s| s.ugv_position.to_vec()).collect::<Vec<_>>(),
+        "airspeed": signals.iter().map(|s| num(s.airspeed)).collect::<Vec<_>>(),
+        "load_factor": signals.iter().map(|s| num(s.load_factor)).collect::<Vec<_>>(),
+        "crab_angle": signals.iter().map(|s| num(s.crab_angle)).collect::<Vec<_>>(),
+        "margins": margins,
+        "iterations": iterations,
+        "summary": summary_json(sol, true),
+    })
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+#[pymethods]
+impl NativeSolution {
+    /// All arrays and the summary, as JSON text.
+    fn data_json(&self) -> String {
+        solution_data(&self.inner).to_string()
+    }
+    /// Writes the MCAP log (atomically).
+    fn to_mcap(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let bytes = py.detach(|| mcap_bytes(&self.inner)).map_err(to_py)?;
+        write_atomic(&path, &bytes).map_err(to_py)
+    }
+}
+
+/// Validates scenario TOML text; returns its parameters as JSON text.
+#[pyfunction]
+fn parse_scenario(text: &str, origin: &str) -> PyResult<String> {
+    let f = ScenarioFile::parse(text, origin).map_err(to_py)?;
+    f.to_core().map_err(to_py)?;
+    serde_json::to_string(&f).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The TOML text of a built-in scenario (`straight`, `turn90`).
+#[pyfunction]
+fn builtin_scenario(name: &str) -> PyResult<String> {
+    match name {
+        "straight" => Ok(rdv_cli::scenario_file::STRAIGHT_TOML.to_string()),
+        "turn90" => Ok(rdv_cli::scenario_file::TURN90_TOML.to_string()),
+        other => Err(ScenarioError::new_err(format!(
+            "unknown scenario '{other}': allowed straight, turn90"
+        ))),
+    }
+}
+
+/// Serialises scenario parameters (JSON text, as `parse_scenario` returns) to TOML.
+#[pyfunction]
+fn scenario_to_toml(params_json: &str) -> PyResult<String> {
+    let f: ScenarioFile =
+        serde_json::from_str(params_json).map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    Ok(f.to_toml())
+}
+
+/// Solves scenario text at `kaggr`, with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (text, kaggr, dt=None, max_iter=None, max_time=None))]
+fn solve(
+    py: Python<'_>,
+    text: &str,
+    kaggr: f64,
+    dt: Option<f64>,
+    max_iter: Option<usize>,
+    max_time: Option<f64>,
+) -> PyResult<NativeSolution> {
+    if !(kaggr.is_finite() && (0.0..=1.0).contains(&kaggr)) {
+        return Err(to_py(Error::input("--kaggr", kaggr, "0 <= k_aggr <= 1")));
+    }
+    if let Some(t) = max_time {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(to_py(Error::input("--max-time", t, "a finite number > 0")));
+        }
+    }
+    if max_iter == Some(0) {
+        return Err(to_py(Error::input("--max-iter", 0.0, "at least 1")));
+    }
+    let file = ScenarioFile::parse(text, "scenario").map_err(to_py)?;
+    let text = text.to_string();
+    let overrides = Overrides {
+        dt,
+        max_iterations: max_iter,
+        max_time,
+    };
+    let sol = py
+        .detach(move || solve_scenario(&file, &text, kaggr, &overrides, &mut |_| {}))
+        .map_err(to_py)?;
+    Ok(NativeSolution { inner: sol })
+}
+
+/// Reads an MCAP log written by rdv: the same JSON form as `data_json`.
+#[pyfunction]
+fn read_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
+    let log = py.detach(|| read_log(&path)).map_err(to_py)?;
+    let col = |k: &str| -> Vec<Value> {
+        log.states
+            .iter()
+            .map(|s| s.get(k).cloned().unwrap_or(Value::Null))
+            .collect()
+    };
+    let pos = |a: &str, b: &str, c: Option<&str>| -> Vec<Value> {
+        log.states
+            .iter()
+            .map(|s| {
+                let g = |k: &str| s.get(k).cloned().unwrap_or(Value::Null);
+                json!([g(a), g(b), c.map(g).unwrap_or(json!(0.0))])
+            })
+            .collect()
+    };
+    let mut margins = serde_json::Map::new();
+    for c in CONSTRAINTS.iter() {
+        let v: Vec<Value> = log
+            .states
+            .iter()
+            .map(|s| {
+                s.get("margins")
+                    .and_then(|m| m.get(c.name))
+                    .cloned()
+                    .unwrap_or(Value::Null)
+            })
+            .collect();
+        margins.insert(c.name.to_string(), Value::Array(v));
+    }
+    let data = json!({
+        "t": log.t,
+        "x": log.x.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "u": log.u.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "uav_position": pos("uav_north", "uav_east", Some("uav_down")),
+        "ugv_position": pos("ugv_north", "ugv_east", None),
+        "airspeed": col("airspeed"),
+        "load_factor": col("load_factor"),
+        "crab_angle": col("crab_angle"),
+        "margins": margins,
+        "iterations": log.iterations,
+        "summary": log.summary,
+    });
+    Ok(data.to_string())
+}
+
+/// The native module.
+#[pymodule]
+fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add_class::<NativeSolution>()?;
+    m.add_function(wrap_pyfunction!(parse_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_to_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,225 @@
+"""rdv: optimal rendezvous trajectories of a fixed-wing UAV landing on a moving
+ground vehicle in wind, from Python (the same Rust code as the ``rdv`` CLI).
+
+>>> import rdv
+>>> sol = rdv.solve(rdv.Scenario.default(), kaggr=0.5)
+>>> sol.summary()["status"]
+'converged'
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _rdv
+from ._rdv import ScenarioError
+
+#: A float64 numpy array.
+Array = npt.NDArray[np.float64]
+
+__all__ = ["Scenario", "Solution", "ScenarioError", "solve", "sweep", "read_mcap", "STATE_NAMES", "INPUT_NAMES"]
+
+#: State names, SPEC 4 order (the columns of ``Solution.x``).
+STATE_NAMES = ("e_x", "e_y", "e_z", "e_v", "e_gamma", "e_chi", "e_phi", "v_G", "s_G")
+#: Input names, SPEC 4 order (the columns of ``Solution.u``).
+INPUT_NAMES = ("u1", "u2", "u3", "u4")
+
+
+class Scenario:
+    """A scenario file (TOML), validated on construction."""
+
+    def __init__(self, text: str, origin: str = "scenario") -> None:
+        self._text = text
+        self._params: Dict[str, Any] = json.loads(_rdv.parse_scenario(text, origin))
+
+    @classmethod
+    def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
+        """Reads a scenario file."""
+        with open(path, encoding="utf-8") as f:
+            return cls(f.read(), str(path))
+
+    @classmethod
+    def default(cls) -> "Scenario":
+        """The built-in straight-line scenario (the CLI's default)."""
+        return cls.builtin("straight")
+
+    @classmethod
+    def builtin(cls, name: str) -> "Scenario":
+        """A built-in scenario: ``straight`` or ``turn90``."""
+        return cls(_rdv.builtin_scenario(name), f"built-in {name}")
+
+    @classmethod
+    def from_toml(cls, text: str) -> "Scenario":
+        """A scenario from TOML text."""
+        return cls(text)
+
+    def to_toml(self) -> str:
+        """The scenario's TOML text (as given)."""
+        return self._text
+
+    def params(self) -> Dict[str, Any]:
+        """Every parameter, as nested dictionaries keyed like the file."""
+        return json.loads(json.dumps(self._params))
+
+    @property
+    def name(self) -> str:
+        """Short name."""
+        return str(self._params["name"])
+
+    @property
+    def dt(self) -> float:
+        """Time step [s]."""
+        return float(self._params["grid"]["dt_s"])
+
+    @property
+    def t_m(self) -> float:
+        """Manoeuvre start [s]."""
+        return float(self._params["manoeuvre"]["start_time_s"])
+
+    @property
+    def s_f(self) -> float:
+        """Longest descent distance [m]."""
+        return float(self._params["manoeuvre"]["descent_distance_max_m"])
+
+    @property
+    def v0(self) -> float:
+        """Cruise speed [m/s]."""
+        return float(self._params["manoeuvre"]["cruise_speed_m_s"])
+
+    @property
+    def v_f(self) -> float:
+        """Touch-down speed [m/s]."""
+        return float(self._params["manoeuvre"]["final_speed_m_s"])
+
+    @property
+    def wind(self) -> "tuple[float, float, float]":
+        """Wind (north, east, down) [m/s]."""
+        w = self._params["wind"]
+        return (float(w["north_m_s"]), float(w["east_m_s"]), float(w["down_m_s"]))
+
+    @property
+    def initial_height(self) -> float:
+        """Initial UAV height above ground [m]."""
+        return -float(self._params["uav_initial"]["down_m"])
+
+    @property
+    def limits(self) -> Dict[str, float]:
+        """The ``[limits]`` section."""
+        return dict(self._params["limits"])
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r})"
+
+
+class Solution:
+    """A trajectory: arrays over the knots (numpy, float64) and the run summary."""
+
+    def __init__(self, data: Dict[str, Any], native: Any = None, scenario: Optional[Scenario] = None) -> None:
+        self._native = native
+        self.scenario = scenario
+        self.t: Array = _vector(data["t"])
+        self.x: Array = _matrix(data["x"], len(STATE_NAMES))
+        self.u: Array = _matrix(data["u"], len(INPUT_NAMES))
+        self.uav_position: Array = _matrix(data["uav_position"], 3)
+        self.ugv_position: Array = _matrix(data["ugv_position"], 3)
+        self.airspeed: Array = _vector(data["airspeed"])
+        self.load_factor: Array = _vector(data["load_factor"])
+        self.crab_angle: Array = _vector(data["crab_angle"])
+        self.constraint_margins: Dict[str, Array] = {k: _vector(v) for k, v in data["margins"].items()}
+        self.iterations: List[Dict[str, Any]] = list(data["iterations"])
+        self._summary: Dict[str, Any] = dict(data["summary"])
+
+    def state(self, name: str) -> Array:
+        """A state column by its SPEC 4 name (``e_x`` ... ``s_G``)."""
+        if name not in STATE_NAMES:
+            raise ScenarioError(f"unknown state {name!r}: allowed {', '.join(STATE_NAMES)}")
+        return self.x[:, STATE_NAMES.index(name)]
+
+    def input(self, name: str) -> Array:
+        """An input column by its SPEC 4 name (``u1`` ... ``u4``)."""
+        if name not in INPUT_NAMES:
+            raise ScenarioError(f"unknown input {name!r}: allowed {', '.join(INPUT_NAMES)}")
+        return self.u[:, INPUT_NAMES.index(name)]
+
+    @property
+    def status(self) -> str:
+        """Solver status (``converged``, ``iteration_limit``, ...)."""
+        return str(self._summary["status"])
+
+    @property
+    def converged(self) -> bool:
+        """Whether the solver converged."""
+        return bool(self._summary["converged"])
+
+    @property
+    def cost(self) -> float:
+        """The SPEC 6 objective (barrier excluded)."""
+        return float(self._summary["cost"])
+
+    @property
+    def kaggr(self) -> float:
+        """Aggressiveness index."""
+        return float(self._summary["kaggr"])
+
+    @property
+    def rendezvous_time(self) -> Optional[float]:
+        """Time from ``t_m`` to rendezvous [s], or None."""
+        v = self._summary["rendezvous_time_s"]
+        return None if v is None else float(v)
+
+    @property
+    def predicted_rendezvous_time(self) -> float:
+        """``T_r,d`` of SPEC 7 [s]."""
+        return float(self._summary["predicted_rendezvous_time_s"])
+
+    def summary(self) -> Dict[str, Any]:
+        """The CLI's summary JSON, as a dictionary."""
+        return json.loads(json.dumps(self._summary))
+
+    def to_mcap(self, path: "os.PathLike[str] | str") -> None:
+        """Writes the MCAP log (as ``rdv solve --out`` does)."""
+        if self._native is None:
+            raise ScenarioError("this solution was read from a log; copy that file instead")
+        self._native.to_mcap(os.fspath(path))
+
+    def __repr__(self) -> str:
+        return f"Solution(kaggr={self.kaggr}, status={self.status!r}, cost={self.cost:.6g}, knots={len(self.t)})"
+
+
+def _vector(v: Sequence[Optional[float]]) -> Array:
+    return np.asarray([np.nan if e is None else e for e in v], dtype=np.float64)
+
+
+def _matrix(rows: Sequence[Sequence[Optional[float]]], cols: int) -> Array:
+    a = np.asarray([[np.nan if e is None else e for e in r] for r in rows], dtype=np.float64)
+    return a.reshape(len(rows), cols)
+
+
+def solve(
+    scenario: Scenario,
+    kaggr: float = 0.5,
+    dt: Optional[float] = None,
+    max_iter: Optional[int] = None,
+    max_time: Optional[float] = None,
+) -> Solution:
+    """Solves ``scenario`` at aggressiveness index ``kaggr`` (the GIL is released while solving).
+
+    Raises :class:`ScenarioError` (a ``ValueError``) on bad input, with the CLI's message.
+    """
+    native = _rdv.solve(scenario.to_toml(), float(kaggr), dt, max_iter, max_time)
+    return Solution(json.loads(native.data_json()), native, scenario)
+
+
+def sweep(scenario: Scenario, kaggrs: Sequence[float]) -> List[Solution]:
+    """One solution per aggressiveness index."""
+    return [solve(scenario, k) for k in kaggrs]
+
+
+def read_mcap(path: "os.PathLike[str] | str") -> Solution:
+    """Reads an MCAP log written by ``rdv solve`` (or ``Solution.to_mcap``)."""
+    return Solution(json.loads(_rdv.read_mcap(os.fspath(path))))

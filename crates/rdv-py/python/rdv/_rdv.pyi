@@ -1,0 +1,23 @@
+"""Type stubs of the native module (rdv._rdv)."""
+
+from os import PathLike
+from typing import Optional
+
+class ScenarioError(ValueError):
+    """Bad input: the message names the key, the value and the allowed range."""
+
+class NativeSolution:
+    def data_json(self) -> str: ...
+    def to_mcap(self, path: "PathLike[str] | str") -> None: ...
+
+def parse_scenario(text: str, origin: str) -> str: ...
+def builtin_scenario(name: str) -> str: ...
+def scenario_to_toml(params_json: str) -> str: ...
+def solve(
+    text: str,
+    kaggr: float,
+    dt: Optional[float] = None,
+    max_iter: Optional[int] = None,
+    max_time: Optional[float] = None,
+) -> NativeSolution: ...
+def read_mcap(path: "PathLike[str] | str") -> str: ...

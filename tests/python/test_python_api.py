@@ -1,0 +1,151 @@
+"""The Python module `rdv` (issue 5): solves equal the CLI's, logs read back
+array for array, bad input raises the CLI's message, plots and figures are
+written, arrays have the documented shapes and dtypes, stubs pass mypy --strict."""
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+rdv = pytest.importorskip("rdv")
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+RDV = os.environ.get("RDV_BIN", str(ROOT / "target" / "release" / "rdv"))
+SCENARIOS = ROOT / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def solved():
+    return rdv.solve(rdv.Scenario.default(), kaggr=0.5)
+
+
+def test_solve_equals_the_cli(solved, tmp_path):
+    out = subprocess.run(
+        [RDV, "solve", "--kaggr", "0.5", "--quiet", "--summary-json", "-", "--out", str(tmp_path / "a.mcap")],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    cli = json.loads(out)
+    py = solved.summary()
+    for key in ["status", "iterations", "cost", "rendezvous_time_s", "knots", "max_violation", "active_fraction"]:
+        assert py[key] == cli[key], key
+    assert solved.converged and solved.status == "converged"
+
+
+def test_read_mcap_equals_the_solution(solved, tmp_path):
+    log = tmp_path / "b.mcap"
+    subprocess.run([RDV, "solve", "--kaggr", "0.5", "--quiet", "--out", str(log)], check=True, capture_output=True)
+    back = rdv.read_mcap(log)
+    for name in ["t", "x", "u", "uav_position", "ugv_position", "airspeed", "load_factor", "crab_angle"]:
+        a, b = getattr(solved, name), getattr(back, name)
+        assert a.shape == b.shape, name
+        assert np.array_equal(a, b), name
+    for k, v in solved.constraint_margins.items():
+        assert np.array_equal(v, back.constraint_margins[k], equal_nan=True), k
+    assert back.cost == solved.cost
+    assert len(back.iterations) == len(solved.iterations)
+    # and the in-memory solution writes the same log as the CLI
+    mine = tmp_path / "c.mcap"
+    solved.to_mcap(mine)
+    assert mine.read_bytes() == log.read_bytes()
+
+
+def test_shapes_and_dtypes(solved):
+    n = len(solved.t)
+    assert solved.t.shape == (n,) and solved.t.dtype == np.float64
+    assert solved.x.shape == (n, 9) and solved.u.shape == (n, 4)
+    assert solved.uav_position.shape == (n, 3) and solved.ugv_position.shape == (n, 3)
+    for a in [solved.airspeed, solved.load_factor, solved.crab_angle, solved.state("e_z"), solved.input("u3")]:
+        assert a.shape == (n,) and a.dtype == np.float64
+    assert set(solved.constraint_margins) >= {"airspeed_max", "ground", "docking_alignment"}
+    assert np.array_equal(solved.state("s_G"), solved.x[:, 8])
+    assert solved.predicted_rendezvous_time == pytest.approx(61.138, abs=5e-4)
+
+
+def straight_with(old, new):
+    text = (SCENARIOS / "straight.toml").read_text()
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+BAD = [
+    ("mass_kg = 1.56", "mass_kg = -1.0"),
+    ("mass_kg = 1.56", "mass_kg = = 1.56"),
+    ("mass_kg = 1.56", "mass_kg = 1.56\nmas_kg = 2.0"),
+    ("wing_area_m2 = 0.2589\n", ""),
+    ("mass_kg = 1.56", 'mass_kg = "heavy"'),
+    ("north_m_s = -4.33", "north_m_s = nan"),
+    ("dt_s = 0.1", "dt_s = 0.0"),
+    ("airspeed_max_m_s = 20.0", "airspeed_max_m_s = 12.0"),
+]
+
+
+@pytest.mark.parametrize("old,new", BAD)
+def test_bad_input_raises_the_cli_message(tmp_path, old, new):
+    text = straight_with(old, new)
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    cli = subprocess.run([RDV, "check", str(path)], capture_output=True, text=True)
+    assert cli.returncode == 2
+    message = cli.stderr.strip().removeprefix("rdv: error: ")
+    with pytest.raises(rdv.ScenarioError) as e:
+        rdv.Scenario.load(path)
+    assert isinstance(e.value, ValueError)
+    assert str(e.value) == message
+
+
+def test_bad_kaggr_and_options():
+    sc = rdv.Scenario.default()
+    with pytest.raises(rdv.ScenarioError, match="--kaggr"):
+        rdv.solve(sc, kaggr=1.5)
+    with pytest.raises(rdv.ScenarioError, match="--dt"):
+        rdv.solve(sc, kaggr=0.5, dt=0.0)
+    with pytest.raises(rdv.ScenarioError, match="unknown scenario"):
+        rdv.Scenario.builtin("loop")
+    with pytest.raises(rdv.ScenarioError, match="unknown state"):
+        rdv.solve(sc, kaggr=0.5, max_iter=1).state("e_q")
+
+
+def test_scenario_api():
+    sc = rdv.Scenario.default()
+    assert sc.name == "straight" and sc.dt == 0.1 and sc.t_m == 50.0 and sc.initial_height == 50.0
+    assert sc.wind == (-4.33, 2.5, 0.0)
+    again = rdv.Scenario.from_toml(sc.to_toml())
+    assert again.params() == sc.params()
+    assert rdv.Scenario.load(SCENARIOS / "turn90.toml").name == "turn90"
+
+
+def test_plots_and_figures(solved, tmp_path):
+    plot = pytest.importorskip("rdv.plot")
+    fig = plot.plot_solution(solved)
+    png = tmp_path / "solution.png"
+    fig.savefig(png)
+    assert png.stat().st_size > 10_000
+    out = tmp_path / "figs"
+    subprocess.run(
+        [sys.executable, "-m", "rdv.figures", "--out", str(out), "--scenarios", "straight", "--kaggr", "0,1"],
+        check=True, capture_output=True,
+    )
+    for name in ["straight_sweep.png", "straight_paths.png"]:
+        assert (out / name).stat().st_size > 10_000, name
+
+
+def test_stubs_pass_mypy_strict(tmp_path):
+    mypy = pytest.importorskip("mypy.api")
+    example = tmp_path / "example.py"
+    example.write_text(
+        "import rdv\n"
+        "import numpy as np\n"
+        "sc: rdv.Scenario = rdv.Scenario.default()\n"
+        "sol: rdv.Solution = rdv.solve(sc, kaggr=0.5, max_iter=2)\n"
+        "ez: np.ndarray = sol.state('e_z')\n"
+        "t: float | None = sol.rendezvous_time\n"
+        "summary: dict[str, object] = sol.summary()\n"
+        "sols: list[rdv.Solution] = rdv.sweep(sc, [0.0])\n"
+        "back: rdv.Solution = rdv.read_mcap('x.mcap') if False else sol\n"
+    )
+    stdout, stderr, status = mypy.run(["--strict", str(example)])
+    assert status == 0, stdout + stderr
