@@ -395,7 +395,7 @@ impl ScenarioFile {
             first_order_iterations: s.first_order_iterations,
             warm_start: false,
         };
-        check_settings(&settings)?;
+        settings.validate().map_err(Error::from_core)?;
         Ok((scenario, settings))
     }
 
@@ -450,52 +450,4 @@ fn finite_indexed(key: &str, i: usize, v: f64) -> Result<f64, Error> {
             allowed: "a finite number".to_string(),
         })
     }
-}
-
-fn check_settings(s: &Settings) -> Result<(), Error> {
-    let pos = |k: &str, v: f64| -> Result<(), Error> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(Error::input(k, v, "a finite number > 0"))
-        }
-    };
-    let unit = |k: &str, v: f64, hi: f64| -> Result<(), Error> {
-        if v.is_finite() && v > 0.0 && v < hi {
-            Ok(())
-        } else {
-            Err(Error::Input {
-                field: k.to_string(),
-                value: v,
-                allowed: format!("0 < value < {hi}"),
-            })
-        }
-    };
-    if s.max_iterations == 0 {
-        return Err(Error::input("solver.max_iterations", 0.0, "at least 1"));
-    }
-    pos("solver.tolerance", s.tolerance)?;
-    pos("solver.stage_tolerance", s.stage_tolerance)?;
-    unit("solver.armijo_c", s.armijo_c, 0.5)?;
-    unit("solver.armijo_beta", s.armijo_beta, 1.0)?;
-    pos("solver.eps_initial", s.eps_initial)?;
-    pos("solver.eps_final", s.eps_final)?;
-    if s.eps_final > s.eps_initial {
-        return Err(Error::input(
-            "solver.eps_final",
-            s.eps_final,
-            "<= solver.eps_initial",
-        ));
-    }
-    unit("solver.eps_factor", s.eps_factor, 1.0)?;
-    pos("solver.delta_initial", s.delta_initial)?;
-    unit("solver.delta_factor", s.delta_factor, 1.0 + 1e-12)?;
-    pos("solver.kappa", s.kappa)?;
-    pos("solver.violation_weight", s.violation_weight)?;
-    pos(
-        "solver.feasibility_tracking_scale",
-        s.feasibility_tracking_scale,
-    )?;
-    pos("solver.feasibility_eps_final", s.feasibility_eps_final)?;
-    Ok(())
 }

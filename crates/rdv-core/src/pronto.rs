@@ -13,7 +13,7 @@
 use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::initial::{initial_inputs, roll};
 use crate::model::{NU, NX};
-use crate::problem::{KnotKind, Problem, Relaxation, StageParams};
+use crate::problem::{InputError, KnotKind, Problem, Relaxation, StageParams};
 use crate::rk4::{step, step_hessian, step_jacobian, HessXU, Input, JacU, JacX, State};
 use nalgebra::{SMatrix, SVector};
 
@@ -118,7 +118,8 @@ pub enum Status {
     /// The line search found no decrease before the tolerance was met (the
     /// trajectory is the last accepted one).
     Stalled,
-    /// The workspace is too small or the settings are invalid: nothing was computed.
+    /// The workspace is too small or a setting is out of range (named; see
+    /// [`Settings::validate`]): nothing was computed.
     InvalidSetup(&'static str),
     /// A non-finite number or a failed factorisation at `knot` in `phase`.
     NumericalFailure {
@@ -816,28 +817,83 @@ const SHIFT_MARGIN: f64 = 0.01;
 
 const _: () = assert!(NC <= 32, "violation masks are u32");
 
-fn settings_valid(s: &Settings) -> bool {
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    s.max_iterations > 0
-        && pos(s.tolerance)
-        && pos(s.stage_tolerance)
-        && s.armijo_c > 0.0
-        && s.armijo_c < 0.5
-        && s.armijo_beta > 0.0
-        && s.armijo_beta < 1.0
-        && pos(s.eps_initial)
-        && pos(s.eps_final)
-        && s.eps_final <= s.eps_initial
-        && s.eps_factor > 0.0
-        && s.eps_factor < 1.0
-        && pos(s.delta_initial)
-        && s.delta_factor > 0.0
-        && s.delta_factor <= 1.0
-        && pos(s.kappa)
-        && pos(s.violation_weight)
-        && pos(s.feasibility_tracking_scale)
-        && pos(s.feasibility_eps_final)
-        && !s.max_time.is_nan()
+impl Settings {
+    /// Checks every setting's range; the error names the field as in the
+    /// scenario files' `[solver]` section.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let check = |field: &'static str, v: f64, ok: bool, allowed: &'static str| {
+            if v.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(InputError {
+                    field,
+                    value: v,
+                    allowed,
+                })
+            }
+        };
+        let pos = |field: &'static str, v: f64| check(field, v, v > 0.0, "a finite number > 0");
+        check(
+            "solver.max_iterations",
+            self.max_iterations as f64,
+            self.max_iterations > 0,
+            "at least 1",
+        )?;
+        if self.max_time.is_nan() || self.max_time <= 0.0 {
+            return Err(InputError {
+                field: "solver.max_time_s",
+                value: self.max_time,
+                allowed: "a number > 0 (infinite: no limit)",
+            });
+        }
+        pos("solver.tolerance", self.tolerance)?;
+        pos("solver.stage_tolerance", self.stage_tolerance)?;
+        let c = self.armijo_c;
+        check(
+            "solver.armijo_c",
+            c,
+            c > 0.0 && c < 0.5,
+            "0 < armijo_c < 0.5",
+        )?;
+        let b = self.armijo_beta;
+        check(
+            "solver.armijo_beta",
+            b,
+            b > 0.0 && b < 1.0,
+            "0 < armijo_beta < 1",
+        )?;
+        pos("solver.eps_initial", self.eps_initial)?;
+        let e = self.eps_final;
+        check(
+            "solver.eps_final",
+            e,
+            e > 0.0 && e <= self.eps_initial,
+            "0 < eps_final <= eps_initial",
+        )?;
+        let f = self.eps_factor;
+        check(
+            "solver.eps_factor",
+            f,
+            f > 0.0 && f < 1.0,
+            "0 < eps_factor < 1",
+        )?;
+        pos("solver.delta_initial", self.delta_initial)?;
+        let d = self.delta_factor;
+        check(
+            "solver.delta_factor",
+            d,
+            d > 0.0 && d <= 1.0,
+            "0 < delta_factor <= 1",
+        )?;
+        pos("solver.kappa", self.kappa)?;
+        pos("solver.violation_weight", self.violation_weight)?;
+        pos(
+            "solver.feasibility_tracking_scale",
+            self.feasibility_tracking_scale,
+        )?;
+        pos("solver.feasibility_eps_final", self.feasibility_eps_final)?;
+        Ok(())
+    }
 }
 
 /// Solves `problem` with `settings` in `workspace`, reading the clock and
@@ -875,8 +931,8 @@ pub fn solve(
         out.status = Status::InvalidSetup("workspace has fewer knots than the problem");
         return out;
     }
-    if !settings_valid(settings) {
-        out.status = Status::InvalidSetup("settings out of range");
+    if let Err(e) = settings.validate() {
+        out.status = Status::InvalidSetup(e.field);
         return out;
     }
     workspace.used = n + 1;

@@ -310,3 +310,21 @@ fn non_finite_input_is_rejected_with_the_field_named() {
     assert_eq!(e.field, "limits.airspeed_max");
     assert!(e.to_string().contains("limits.airspeed_max"));
 }
+
+#[test]
+fn settings_out_of_range_are_named_and_nothing_is_computed() {
+    let bad = Settings {
+        armijo_c: 0.7,
+        ..Settings::default()
+    };
+    assert_eq!(bad.validate().unwrap_err().field, "solver.armijo_c");
+    let s = run(&Scenario::straight(), 0.5, &bad, &mut Silent);
+    assert_eq!(s.outcome.status, Status::InvalidSetup("solver.armijo_c"));
+    assert_eq!(s.outcome.iterations, 0);
+    let nan_time = Settings {
+        max_time: f64::NAN,
+        ..Settings::default()
+    };
+    assert_eq!(nan_time.validate().unwrap_err().field, "solver.max_time_s");
+    assert!(Settings::default().validate().is_ok());
+}
