@@ -71,6 +71,11 @@ def straight_with(old, new):
     return text.replace(old, new, 1)
 
 
+TURN90 = (SCENARIOS / "turn90.toml").read_text()
+EMPTY_PATH = straight_with(
+    '[[ugv.path]]                  # longer than the UGV drives within any horizon\ntype = "straight"\nlength_m = 5000.0\n', ""
+).replace("curvature_transition_m = 10.0", "curvature_transition_m = 10.0\npath = []", 1)
+
 BAD = [
     ("mass_kg = 1.56", "mass_kg = -1.0"),
     ("mass_kg = 1.56", "mass_kg = = 1.56"),
@@ -83,9 +88,9 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("old,new", BAD)
+@pytest.mark.parametrize("old,new", BAD + [("FULL", EMPTY_PATH), ("FULL", TURN90.replace("radius_m = 35.0", "radius_m = 0.0", 1))])
 def test_bad_input_raises_the_cli_message(tmp_path, old, new):
-    text = straight_with(old, new)
+    text = new if old == "FULL" else straight_with(old, new)
     path = tmp_path / "bad.toml"
     path.write_text(text)
     cli = subprocess.run([RDV, "check", str(path)], capture_output=True, text=True)
@@ -95,6 +100,17 @@ def test_bad_input_raises_the_cli_message(tmp_path, old, new):
         rdv.Scenario.load(path)
     assert isinstance(e.value, ValueError)
     assert str(e.value) == message
+
+
+def test_missing_file_and_unwritable_output(solved, tmp_path):
+    missing = tmp_path / "no" / "such.toml"
+    cli = subprocess.run([RDV, "check", str(missing)], capture_output=True, text=True)
+    with pytest.raises(rdv.ScenarioError) as e:
+        rdv.Scenario.load(missing)
+    assert str(e.value) == cli.stderr.strip().removeprefix("rdv: error: ")
+    with pytest.raises(rdv.ScenarioError, match="nonexistent-dir"):
+        solved.to_mcap("/nonexistent-dir/x.mcap")
+    assert not pathlib.Path("/nonexistent-dir").exists()
 
 
 def test_bad_kaggr_and_options():

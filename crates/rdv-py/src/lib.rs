@@ -93,6 +93,17 @@ fn parse_scenario(text: &str, origin: &str) -> PyResult<String> {
     serde_json::to_string(&f).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// Reads a scenario file's text (errors as the CLI reports them).
+#[pyfunction]
+fn read_scenario_text(path: std::path::PathBuf) -> PyResult<String> {
+    std::fs::read_to_string(&path).map_err(|e| {
+        to_py(Error::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    })
+}
+
 /// The TOML text of a built-in scenario (`straight`, `turn90`).
 #[pyfunction]
 fn builtin_scenario(name: &str) -> PyResult<String> {
@@ -204,6 +215,7 @@ fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeSolution>()?;
     m.add_function(wrap_pyfunction!(parse_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(read_scenario_text, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_to_toml, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;

@@ -39,9 +39,8 @@ class Scenario:
 
     @classmethod
     def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
-        """Reads a scenario file."""
-        with open(path, encoding="utf-8") as f:
-            return cls(f.read(), str(path))
+        """Reads a scenario file (a missing file is a :class:`ScenarioError` too)."""
+        return cls(_rdv.read_scenario_text(os.fspath(path)), str(path))
 
     @classmethod
     def default(cls) -> "Scenario":
