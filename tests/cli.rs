@@ -141,7 +141,37 @@ fn sweep_equals_solve(scenario: &str, ks: &[&str], extra: &[&str]) {
         csv.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let out = rdv().args(&args).output().unwrap();
+    // the sweep and the single solves run side by side (they are independent)
+    let bin = assert_cmd::cargo::cargo_bin("rdv");
+    let piped = |a: &[&str]| {
+        std::process::Command::new(&bin)
+            .args(a)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let sweep = piped(&args);
+    let solves: Vec<_> = ks
+        .iter()
+        .map(|k| {
+            let mcap = dir.path().join(format!("{k}.mcap"));
+            let mut sargs = vec![
+                "solve",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--kaggr",
+                k,
+                "--quiet",
+                "--summary-json",
+                "-",
+            ];
+            sargs.extend_from_slice(&["--out", mcap.to_str().unwrap()]);
+            sargs.extend_from_slice(extra);
+            piped(&sargs)
+        })
+        .collect();
+    let out = sweep.wait_with_output().unwrap();
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -153,22 +183,10 @@ fn sweep_equals_solve(scenario: &str, ks: &[&str], extra: &[&str]) {
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert_eq!(rows.len(), ks.len());
-    for (k, row) in ks.iter().zip(rows) {
+    for ((k, row), solve) in ks.iter().zip(rows).zip(solves) {
         let cols: Vec<&str> = row.split(',').collect();
-        let mut sargs = vec![
-            "solve",
-            "--scenario",
-            file.to_str().unwrap(),
-            "--kaggr",
-            k,
-            "--quiet",
-            "--summary-json",
-            "-",
-        ];
-        let mcap = dir.path().join(format!("{k}.mcap"));
-        sargs.extend_from_slice(&["--out", mcap.to_str().unwrap()]);
-        sargs.extend_from_slice(extra);
-        let s = rdv().args(&sargs).output().unwrap();
+        let s = solve.wait_with_output().unwrap();
+        assert_eq!(s.status.code(), Some(0));
         let v: serde_json::Value = serde_json::from_slice(&s.stdout).unwrap();
         let cost: f64 = cols[3].parse().unwrap();
         assert!(
