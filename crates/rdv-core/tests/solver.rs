@@ -328,3 +328,48 @@ fn settings_out_of_range_are_named_and_nothing_is_computed() {
     assert_eq!(nan_time.validate().unwrap_err().field, "solver.max_time_s");
     assert!(Settings::default().validate().is_ok());
 }
+
+#[test]
+fn warm_start_from_a_solution_converges_to_a_trajectory() {
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 200];
+    let cold = {
+        let mut ws = Workspace::new(&mut knots, &mut log);
+        solve(&p, &Settings::default(), &mut ws, &mut Silent)
+    };
+    assert_eq!(cold.status, Status::Converged);
+    // a disturbance: 0.5 m/s of ground speed on the initial state
+    let mut sc = Scenario::straight();
+    sc.uav0.speed += 0.5;
+    let p2 = Problem::new(&sc, 0.5).unwrap();
+    assert_eq!(p2.knots(), p.knots());
+    let warm_settings = Settings {
+        warm_start: true,
+        ..Settings::default()
+    };
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let warm = solve(&p2, &warm_settings, &mut ws, &mut Silent);
+    assert_eq!(warm.status, Status::Converged, "{warm:?}");
+    assert!(dynamics_gap(&p2, ws.knots()) < 1e-9);
+    assert!((ws.knots()[0].x - p2.x0).amax() == 0.0);
+    // not yet faster than a cold start (it reruns the whole continuation):
+    // making it so is the replanning work of the performance issue
+    eprintln!(
+        "cold {} iterations, warm {}",
+        cold.iterations, warm.iterations
+    );
+}
+
+#[test]
+fn shift_moves_the_trajectory_earlier() {
+    let mut knots = vec![Knot::default(); 5];
+    for (k, kn) in knots.iter_mut().enumerate() {
+        kn.x[0] = k as f64;
+    }
+    let mut log = vec![];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    ws.shift(2);
+    let got: Vec<f64> = ws.knots_mut().iter().map(|kn| kn.x[0]).collect();
+    assert_eq!(got, vec![2.0, 3.0, 4.0, 4.0, 4.0]);
+}
