@@ -323,6 +323,15 @@ fn huge_value() {
 }
 
 #[test]
+fn absurd_grid_is_refused_before_allocating() {
+    bad(
+        Some(&straight_with("tail_s = 20.0", "tail_s = 1e9")),
+        &[],
+        &["horizon / dt", "between 1 and 200000 steps"],
+    );
+}
+
+#[test]
 fn kaggr_out_of_range() {
     bad(
         None,

@@ -12,6 +12,9 @@ use rdv_core::pronto::{
 use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
 use std::time::Instant;
 
+/// Most iterations kept in a solution's log.
+pub const MAX_LOGGED: usize = 100_000;
+
 /// Overrides of a scenario's settings from the command line or Python.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Overrides {
@@ -104,7 +107,8 @@ pub fn solve_scenario(
     })?;
     let problem = Problem::new(&core, k_aggr).map_err(Error::from_core)?;
     let mut knots = vec![Knot::default(); problem.knots()];
-    let mut log = vec![IterationRecord::default(); settings.max_iterations + 1];
+    // the log keeps at most this many iterations (the solve itself is not limited)
+    let mut log = vec![IterationRecord::default(); settings.max_iterations.min(MAX_LOGGED) + 1];
     let mut ws = Workspace::new(&mut knots, &mut log);
     let mut env = Env {
         start: Instant::now(),

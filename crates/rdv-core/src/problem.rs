@@ -12,8 +12,9 @@ use crate::params::Limits;
 use crate::rk4::{HessXU, Input, State};
 use crate::scenario::{Horizon, Scenario, Weights};
 
-/// Largest number of steps a problem may have (a guard against absurd grids).
-pub const MAX_STEPS: usize = 1_000_000;
+/// Largest number of steps a problem may have (a guard against absurd grids:
+/// 200 000 knots need about 440 MB of workspace).
+pub const MAX_STEPS: usize = 200_000;
 
 /// A rejected input: which field, its value, and what is allowed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -250,7 +251,7 @@ pub fn validate(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
         "horizon / dt",
         steps,
         (1.0..=MAX_STEPS as f64).contains(&steps),
-        "between 1 and 1000000 steps",
+        "between 1 and 200000 steps",
     )?;
     Ok(())
 }
