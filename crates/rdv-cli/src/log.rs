@@ -112,7 +112,8 @@ fn solver_schema() -> String {
     .to_string()
 }
 
-fn num(v: f64) -> Value {
+/// A number as JSON, `null` when not finite (JSON has no NaN).
+pub fn num(v: f64) -> Value {
     if v.is_finite() {
         json!(v)
     } else {

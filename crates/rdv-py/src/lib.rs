@@ -5,7 +5,7 @@
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rdv_cli::error::Error;
-use rdv_cli::log::{mcap_bytes, read_mcap as read_log, write_atomic};
+use rdv_cli::log::{mcap_bytes, num, read_mcap as read_log, write_atomic};
 use rdv_cli::run::{solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::summary::summary_json;
@@ -62,14 +62,6 @@ fn solution_data(sol: &Solution) -> Value {
         "iterations": iterations,
         "summary": summary_json(sol, true),
     })
-}
-
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
-    }
 }
 
 #[pymethods]
