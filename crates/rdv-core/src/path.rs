@@ -200,11 +200,6 @@ impl Path {
         }
     }
 
-    /// A single straight segment of `length` \[m\].
-    pub fn straight(length: f64, origin: [f64; 2], heading0: f64) -> Result<Self, PathError> {
-        Self::new(&[Segment::Straight { length }], origin, heading0, 0.0)
-    }
-
     /// The segments.
     pub fn segments(&self) -> &[Segment] {
         self.segments.get(..self.count).unwrap_or(&[])
