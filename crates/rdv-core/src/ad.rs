@@ -31,13 +31,18 @@ pub trait Scalar:
 
     /// Sine.
     fn sin(self) -> Self {
-        let (s, c) = (libm::sin(self.re()), libm::cos(self.re()));
+        let (s, c) = libm::sincos(self.re());
         self.chain(s, c, -s)
     }
     /// Cosine.
     fn cos(self) -> Self {
-        let (s, c) = (libm::sin(self.re()), libm::cos(self.re()));
+        let (s, c) = libm::sincos(self.re());
         self.chain(c, -s, -c)
+    }
+    /// Sine and cosine together (one argument reduction for both).
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = libm::sincos(self.re());
+        (self.chain(s, c, -s), self.chain(c, -s, -c))
     }
     /// Square root (NaN below zero, as `f64::sqrt`).
     fn sqrt(self) -> Self {
@@ -83,6 +88,10 @@ impl Scalar for f64 {
     #[inline]
     fn cos(self) -> Self {
         libm::cos(self)
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        libm::sincos(self)
     }
     #[inline]
     fn sqrt(self) -> Self {

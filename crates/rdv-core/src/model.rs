@@ -94,9 +94,11 @@ pub fn uav_rates<S: Scalar>(
     let (lift, drag) = lift_drag(uav, air.airspeed, cl);
     let g = uav.gravity;
     let m = uav.mass;
-    let dv = (thrust - drag) / m - gamma.sin() * g;
-    let dgamma = (lift * phi.cos() / m - gamma.cos() * g) / v;
-    let dchi = lift * phi.sin() * air.crab.cos() / (v * gamma.cos() * m);
+    let (sin_gamma, cos_gamma) = gamma.sin_cos();
+    let (sin_phi, cos_phi) = phi.sin_cos();
+    let dv = (thrust - drag) / m - sin_gamma * g;
+    let dgamma = (lift * cos_phi / m - cos_gamma * g) / v;
+    let dchi = lift * sin_phi * air.crab.cos() / (v * cos_gamma * m);
     (dv, dgamma, dchi)
 }
 
@@ -118,11 +120,12 @@ impl Model {
             thrust,
             cl,
         );
-        let cg = egamma.cos();
+        let (sg, cg) = egamma.sin_cos();
+        let (sc, cc) = echi.sin_cos();
         [
-            v * echi.cos() * cg - (S::cst(1.0) - sigma * ey) * vg,
-            v * echi.sin() * cg - sigma * ex * vg,
-            -(v * egamma.sin()),
+            v * cc * cg - (S::cst(1.0) - sigma * ey) * vg,
+            v * sc * cg - sigma * ex * vg,
+            -(v * sg),
             dv - accel,
             dgamma,
             dchi - sigma * vg,

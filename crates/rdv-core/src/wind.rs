@@ -40,8 +40,8 @@ pub struct AirData<S> {
 /// Solves the wind triangle (SPEC 2) for ground speed `v` \[m/s\], course
 /// `chi` \[rad\] and flight path angle `gamma` \[rad\] in wind `w`.
 pub fn air_data<S: Scalar>(v: S, chi: S, gamma: S, w: &Wind) -> AirData<S> {
-    let (cc, sc) = (chi.cos(), chi.sin());
-    let (cg, sg) = (gamma.cos(), gamma.sin());
+    let (sc, cc) = chi.sin_cos();
+    let (sg, cg) = gamma.sin_cos();
     let along = cc * cg * w.north + sc * cg * w.east - sg * w.down;
     let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
     let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
