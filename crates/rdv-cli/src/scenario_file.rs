@@ -181,6 +181,7 @@ pub struct SolverSection {
     pub max_time_s: Option<f64>,
     pub tolerance: f64,
     pub stage_tolerance: f64,
+    pub feasibility_tolerance: f64,
     pub armijo_c: f64,
     pub armijo_beta: f64,
     pub max_backtracks: usize,
@@ -194,6 +195,7 @@ pub struct SolverSection {
     pub feasibility_tracking_scale: f64,
     pub feasibility_eps_final: f64,
     pub max_refinements: usize,
+    pub second_order: bool,
     pub first_order_iterations: usize,
 }
 
@@ -379,6 +381,7 @@ impl ScenarioFile {
             max_time: s.max_time_s.unwrap_or(f64::INFINITY),
             tolerance: s.tolerance,
             stage_tolerance: s.stage_tolerance,
+            feasibility_tolerance: s.feasibility_tolerance,
             armijo_c: s.armijo_c,
             armijo_beta: s.armijo_beta,
             max_backtracks: s.max_backtracks,
@@ -392,6 +395,7 @@ impl ScenarioFile {
             feasibility_tracking_scale: s.feasibility_tracking_scale,
             feasibility_eps_final: s.feasibility_eps_final,
             max_refinements: s.max_refinements,
+            second_order: s.second_order,
             first_order_iterations: s.first_order_iterations,
             warm_start: false,
         };

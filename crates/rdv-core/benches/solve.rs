@@ -19,7 +19,7 @@ impl Environment for Clock {
 fn bench(c: &mut Criterion) {
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 2000];
+    let mut log = vec![IterationRecord::default(); 4000];
     let settings = Settings::default();
     {
         let mut ws = Workspace::new(&mut knots, &mut log);

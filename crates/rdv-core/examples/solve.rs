@@ -56,6 +56,18 @@ fn main() {
     if let Some(v) = env("DF") {
         settings.delta_factor = v;
     }
+    if let Some(v) = env("FOI") {
+        settings.first_order_iterations = v as usize;
+    }
+    if let Some(v) = env("EFAC") {
+        settings.eps_factor = v;
+    }
+    if let Some(v) = env("STOL") {
+        settings.stage_tolerance = v;
+    }
+    if let Some(v) = env("SECOND") {
+        settings.second_order = v != 0.0;
+    }
     if let Some(v) = env("EF") {
         settings.eps_final = v;
     }

@@ -3,7 +3,7 @@
 //! grid; validated so that nothing non-finite or out of range reaches the
 //! solver.
 
-use crate::ad::{Dual2, Scalar};
+use crate::ad::{Dual, Dual2, Scalar};
 use crate::barrier::{relaxed_log, reshape};
 use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::desired::{desired, Descent};
@@ -273,7 +273,10 @@ pub struct Problem {
     pub ugv_speed0: f64,
     /// Time step `dt` \[s\].
     pub dt: f64,
-    /// Number of steps `N`; knots are `0..=N` at `t_k = k dt`.
+    /// Time of knot 0 on the scenario's clock \[s\] (0, or later for a
+    /// replan, see [`Problem::advance`]).
+    pub start_time: f64,
+    /// Number of steps `N`; knots are `0..=N` at `t_k = start_time + k dt`.
     pub steps: usize,
     /// Initial error state `x0`.
     pub x0: State,
@@ -363,8 +366,39 @@ impl Problem {
             uav0: scenario.uav0,
             ugv_speed0: scenario.ugv_speed0,
             dt: scenario.dt,
+            start_time: 0.0,
             steps: scenario.steps(k_aggr),
             x0,
+        })
+    }
+
+    /// The same problem `steps` knots later, from the (measured) error state
+    /// `x0` at that time: what a receding-horizon replan solves. The horizon
+    /// keeps its end; the desired curve keeps its clock.
+    pub fn advance(&self, steps: usize, x0: &State) -> Result<Self, InputError> {
+        check(
+            "advance steps",
+            steps as f64,
+            steps < self.steps,
+            "fewer than the problem's steps",
+        )?;
+        for (v, name) in x0.iter().zip(crate::model::state::NAMES.iter()) {
+            if !v.is_finite() {
+                return Err(InputError {
+                    field: name,
+                    value: *v,
+                    allowed: "a finite number",
+                });
+            }
+        }
+        let (uav0, ugv0) = self.model.to_inertial(&(*x0).into());
+        Ok(Self {
+            start_time: self.start_time + steps as f64 * self.dt,
+            steps: self.steps - steps,
+            x0: *x0,
+            uav0,
+            ugv_speed0: ugv0.speed,
+            ..*self
         })
     }
 
@@ -373,9 +407,9 @@ impl Problem {
         self.steps + 1
     }
 
-    /// Time of knot `k` \[s\].
+    /// Time of knot `k` on the scenario's clock \[s\].
     pub fn time(&self, k: usize) -> f64 {
-        k as f64 * self.dt
+        self.start_time + k as f64 * self.dt
     }
 
     /// The knot kind of knot `k`.
@@ -508,24 +542,45 @@ impl Problem {
                 }
             }
         }
-        let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
-        let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
-        for (j, z) in self
-            .margins(kind, &xs, &us, b.kappa, &rel.shift)
-            .into_iter()
-            .enumerate()
-        {
-            let Some(z) = z else { continue };
-            let scale = self.dt;
-            let (_, d1, d2) = b.evaluate(j, rel.mask, z.v);
+        // barrier: dt (beta' grad z + beta'' grad z grad z^T + beta' hess z)
+        let mut add = |j: usize, zv: f64, zg: &[f64; NXU], zh: Option<&[[f64; NXU]; NXU]>| {
+            let (_, d1, d2) = b.evaluate(j, rel.mask, zv);
             for r in 0..NXU {
-                g[r] += scale * d1 * z.g[r];
-                for c in r..NXU {
-                    let mut v = d2 * z.g[r] * z.g[c];
-                    if !gauss_newton {
-                        v += d1 * z.h[r][c];
+                g[r] += self.dt * d1 * zg[r];
+                match zh {
+                    Some(zh) => {
+                        for c in r..NXU {
+                            h[(r, c)] += self.dt * (d2 * zg[r] * zg[c] + d1 * zh[r][c]);
+                        }
                     }
-                    h[(r, c)] += scale * v;
+                    // most margins depend on one or two coordinates
+                    None if zg[r] != 0.0 => {
+                        let s = self.dt * d2 * zg[r];
+                        for c in r..NXU {
+                            h[(r, c)] += s * zg[c];
+                        }
+                    }
+                    None => {}
+                }
+            }
+        };
+        if gauss_newton {
+            // first-order duals suffice: the margins' curvature is dropped
+            let xs: [Dual<NXU>; NX] = core::array::from_fn(|i| Dual::var(x[i], i));
+            let us: [Dual<NXU>; NU] = core::array::from_fn(|i| Dual::var(u[i], NX + i));
+            let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
+            for (j, z) in margins.iter().enumerate() {
+                if let Some(z) = z {
+                    add(j, z.v, &z.g, None);
+                }
+            }
+        } else {
+            let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+            let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+            let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
+            for (j, z) in margins.iter().enumerate() {
+                if let Some(z) = z {
+                    add(j, z.v, &z.g, Some(&z.h));
                 }
             }
         }

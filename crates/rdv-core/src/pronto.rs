@@ -30,8 +30,13 @@ pub struct Settings {
     /// Stop the last stage when the Newton decrement `-Dh zeta` is below
     /// `tolerance * max(1, |h|)`.
     pub tolerance: f64,
-    /// The same, for the intermediate stages.
+    /// The same, for the intermediate stages (they only need to bring the
+    /// trajectory near the next stage's solution).
     pub stage_tolerance: f64,
+    /// The same, for every stage of the feasibility phase (its result sets
+    /// how far the forced constraints' bounds move), and for an
+    /// intermediate stage whose trajectory still violates a constraint.
+    pub feasibility_tolerance: f64,
     /// Armijo sufficient-decrease constant `c`.
     pub armijo_c: f64,
     /// Armijo backtracking factor `beta`.
@@ -60,20 +65,33 @@ pub struct Settings {
     /// Most extra stages at the final `eps` that shrink `delta` until it is
     /// below every margin (SPEC 9, step 6).
     pub max_refinements: usize,
-    /// Number of first (whole-solve) iterations taken first-order.
+    /// Whether search directions carry the second-order terms of SPEC 9,
+    /// step 3 (the costate-weighted RK4 Hessian and the constraints'
+    /// curvature): Newton's method, quadratic near the solution. Without
+    /// them (the default) every direction is the first-order, Gauss-Newton
+    /// one: about 6x cheaper per iteration, and fewer iterations in all on
+    /// both built-in scenarios (measured; see README "Performance").
+    pub second_order: bool,
+    /// With `second_order`: number of first (whole-solve) iterations taken
+    /// first-order anyway.
     pub first_order_iterations: usize,
     /// Start from the trajectory already in the workspace (projected onto the
-    /// dynamics from the new initial state) instead of SPEC 8's initial one.
+    /// dynamics from the new initial state) instead of SPEC 8's initial one,
+    /// and at the last barrier stage instead of `eps_initial` (replanning:
+    /// the stored trajectory solves a nearby problem). If the new initial
+    /// state violates a state constraint, the feasibility phase runs first
+    /// as in a cold start.
     pub warm_start: bool,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            max_iterations: 1500,
+            max_iterations: 3000,
             max_time: f64::INFINITY,
             tolerance: 1e-10,
-            stage_tolerance: 1e-6,
+            stage_tolerance: 1e-2,
+            feasibility_tolerance: 1e-6,
             armijo_c: 0.4,
             armijo_beta: 0.7,
             max_backtracks: 25,
@@ -87,6 +105,7 @@ impl Default for Settings {
             feasibility_tracking_scale: 1e-3,
             feasibility_eps_final: 1e-4,
             max_refinements: 8,
+            second_order: false,
             first_order_iterations: 3,
             warm_start: false,
         }
@@ -350,6 +369,10 @@ struct Pronto<'p, 'w, 'e> {
     decrement: f64,
     phase: u8,
     timing: Timing,
+    /// The number of steps the current trajectory's linearisation and
+    /// regulator are valid for (`None`: stale). A stage change keeps the
+    /// trajectory, and with it the linearisation.
+    linearised: Option<usize>,
 }
 
 enum Direction {
@@ -560,6 +583,7 @@ impl Pronto<'_, '_, '_> {
     }
 
     fn accept(&mut self) {
+        self.linearised = None;
         for kn in self.knots.iter_mut().take(self.n + 1) {
             kn.x = kn.xt;
             kn.u = kn.ut;
@@ -637,6 +661,7 @@ impl Pronto<'_, '_, '_> {
         let Some(start) = self.knots.get(from).map(|kn| kn.x) else {
             return;
         };
+        self.linearised = None;
         let tail = self.knots.get_mut(from..=n).unwrap_or(&mut []);
         roll(&p.model, &start, u, p.dt, n - from, |k, x, uk| {
             if let Some(kn) = tail.get_mut(k) {
@@ -680,7 +705,7 @@ impl Pronto<'_, '_, '_> {
         &mut self,
         sp: &mut StageParams,
         eps_final: f64,
-        last_tolerance: f64,
+        (stage_tolerance, last_tolerance): (f64, f64),
         mark: bool,
     ) -> Result<Value, Status> {
         let s = self.s;
@@ -697,19 +722,22 @@ impl Pronto<'_, '_, '_> {
             let tol = if last_stage {
                 last_tolerance
             } else {
-                s.stage_tolerance
+                stage_tolerance
             };
             loop {
                 let t_start = self.elapsed();
-                if let Err(k) = self.linearise() {
-                    return Err(Status::NumericalFailure {
-                        phase: Phase::Linearisation,
-                        knot: k,
-                    });
+                if self.linearised != Some(self.n) {
+                    if let Err(k) = self.linearise() {
+                        return Err(Status::NumericalFailure {
+                            phase: Phase::Linearisation,
+                            knot: k,
+                        });
+                    }
+                    self.linearised = Some(self.n);
                 }
                 let t_linearised = self.elapsed();
                 self.timing.linearisation += t_linearised - t_start;
-                let mut first_order = self.iteration < s.first_order_iterations;
+                let mut first_order = !s.second_order || self.iteration < s.first_order_iterations;
                 let mut dir = self.direction(sp, first_order);
                 let uphill = matches!(dir, Direction::Found { dh } if dh >= 0.0);
                 if !first_order && (uphill || matches!(dir, Direction::NotPositiveDefinite)) {
@@ -735,7 +763,16 @@ impl Pronto<'_, '_, '_> {
                 self.timing.direction += t_direction - t_linearised;
                 let decrement = -dh;
                 self.decrement = decrement;
-                if decrement <= tol * value.merit.abs().max(1.0) {
+                let scale = value.merit.abs().max(1.0);
+                // an intermediate stage ends early only on a feasible
+                // trajectory: a violation left behind meets the next stage's
+                // smaller delta, whose quadratic branch is (1/delta_factor)^2
+                // stiffer, and the steps stall
+                let converged = decrement <= tol * scale
+                    && (last_stage
+                        || decrement <= s.feasibility_tolerance * scale
+                        || self.smallest_margin() >= 0.0);
+                if converged {
                     break;
                 }
                 if self.iteration >= s.max_iterations {
@@ -848,6 +885,7 @@ impl Settings {
         }
         pos("solver.tolerance", self.tolerance)?;
         pos("solver.stage_tolerance", self.stage_tolerance)?;
+        pos("solver.feasibility_tolerance", self.feasibility_tolerance)?;
         let c = self.armijo_c;
         check(
             "solver.armijo_c",
@@ -952,6 +990,7 @@ pub fn solve(
         decrement: f64::NAN,
         phase: 0,
         timing: Timing::default(),
+        linearised: None,
     };
     for (k, kn) in solver.knots.iter_mut().enumerate().take(n + 1) {
         let (xd, ud) = problem.desired(problem.time(k));
@@ -982,7 +1021,21 @@ pub fn solve(
         tracking_scale: 1.0,
     };
     let mut result = Ok(());
-    if forced_violation(problem, s.kappa) {
+    let forced = forced_violation(problem, s.kappa);
+    if warm && !forced {
+        // A feasible warm start is near the solution of this problem: resume
+        // at the last barrier stage, with delta inside the smallest margin so
+        // the barrier starts in its log branch. An infeasible one (the
+        // disturbance pushed a constraint over) runs the whole continuation:
+        // at the last stage's small eps a violation is cheap until delta
+        // shrinks, and then stiff (measured: 2 to 5 times the cold iterations).
+        let margin = solver.smallest_margin();
+        if margin > 0.0 {
+            sp.eps = s.eps_final;
+            sp.delta = (0.5 * margin).min(s.delta_initial);
+        }
+    }
+    if forced {
         // Feasibility phase on a window from the start that grows until the
         // trajectory has recovered at its end: the violation the initial
         // state forces is a transient, and a short window is cheap and well
@@ -1002,7 +1055,7 @@ pub fn solve(
             let r = solver.continuation(
                 &mut fp,
                 s.feasibility_eps_final.max(s.eps_final),
-                s.stage_tolerance,
+                (s.feasibility_tolerance, s.feasibility_tolerance),
                 true,
             );
             solver.stage += 1;
@@ -1028,7 +1081,12 @@ pub fn solve(
     if result.is_ok() {
         solver.phase = 2;
         result = solver
-            .continuation(&mut sp, s.eps_final, s.tolerance, false)
+            .continuation(
+                &mut sp,
+                s.eps_final,
+                (s.stage_tolerance, s.tolerance),
+                false,
+            )
             .map(|_| ());
     }
     if let Err(st) = result {
@@ -1110,6 +1168,7 @@ mod tests {
             decrement: 0.0,
             phase: 2,
             timing: Timing::default(),
+            linearised: None,
         };
         let sp = StageParams {
             eps: 1e-3,

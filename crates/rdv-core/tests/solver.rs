@@ -10,6 +10,7 @@ use rdv_core::problem::Problem;
 use rdv_core::pronto::{
     solve, Environment, IterationRecord, Knot, Outcome, Settings, Silent, Status, Workspace,
 };
+use rdv_core::rk4::State;
 use rdv_core::scenario::Scenario;
 use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
 
@@ -23,7 +24,7 @@ struct Solved {
 fn run(sc: &Scenario, k_aggr: f64, settings: &Settings, env: &mut dyn Environment) -> Solved {
     let problem = Problem::new(sc, k_aggr).unwrap();
     let mut knots = vec![Knot::default(); problem.knots()];
-    let mut log = vec![IterationRecord::default(); 2000];
+    let mut log = vec![IterationRecord::default(); 4000];
     let mut ws = Workspace::new(&mut knots, &mut log);
     let outcome = solve(&problem, settings, &mut ws, env);
     let n_log = ws.log().len();
@@ -96,7 +97,11 @@ case!(turn90_k1, Scenario::turn90(), 1.0, true);
 
 #[test]
 fn newton_decrement_converges_quadratically() {
-    let s = solved(&Scenario::straight(), 0.5);
+    let newton = Settings {
+        second_order: true,
+        ..Settings::default()
+    };
+    let s = run(&Scenario::straight(), 0.5, &newton, &mut Silent);
     assert_eq!(s.outcome.status, Status::Converged);
     // the Newton decrements of the last stage, down to the final one
     let last = s.log.last().unwrap();
@@ -127,6 +132,33 @@ fn newton_decrement_converges_quadratically() {
             d[i + 1]
         );
     }
+}
+
+#[test]
+fn first_and_second_order_directions_reach_the_same_optimum() {
+    // Gauss-Newton (the default) and Newton directions share the problem,
+    // the merit and the stopping rule; they must agree on the solution.
+    let gauss_newton = solved(&Scenario::straight(), 0.5);
+    let newton = run(
+        &Scenario::straight(),
+        0.5,
+        &Settings {
+            second_order: true,
+            ..Settings::default()
+        },
+        &mut Silent,
+    );
+    assert_eq!(gauss_newton.outcome.status, Status::Converged);
+    assert_eq!(newton.outcome.status, Status::Converged);
+    let (a, b) = (gauss_newton.outcome.cost, newton.outcome.cost);
+    assert!((a - b).abs() < 1e-7 * b, "cost {a} vs {b}");
+    let worst = gauss_newton
+        .knots
+        .iter()
+        .zip(newton.knots.iter())
+        .map(|(p, q)| (p.x - q.x).amax())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "largest state difference {worst:e}");
 }
 
 fn straight_rendezvous(k: f64) -> (Solved, Rendezvous) {
@@ -329,36 +361,102 @@ fn settings_out_of_range_are_named_and_nothing_is_computed() {
     assert!(Settings::default().validate().is_ok());
 }
 
-#[test]
-fn warm_start_from_a_solution_converges_to_a_trajectory() {
+/// A receding-horizon replan: solve, fly `ahead` knots of the plan, meet a
+/// disturbance, re-solve the advanced problem from the measured state,
+/// warm-started from the shifted plan. Returns (cold, warm) outcomes and the
+/// replanned problem and trajectory.
+pub fn replan(
+    ahead: usize,
+    disturb: impl Fn(&mut State),
+) -> (Outcome, Outcome, Problem, Vec<Knot>) {
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 200];
-    let cold = {
-        let mut ws = Workspace::new(&mut knots, &mut log);
-        solve(&p, &Settings::default(), &mut ws, &mut Silent)
-    };
-    assert_eq!(cold.status, Status::Converged);
-    // a disturbance: 0.5 m/s of ground speed on the initial state
-    let mut sc = Scenario::straight();
-    sc.uav0.speed += 0.5;
-    let p2 = Problem::new(&sc, 0.5).unwrap();
-    assert_eq!(p2.knots(), p.knots());
+    let mut log = vec![IterationRecord::default(); 4000];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let cold = solve(&p, &Settings::default(), &mut ws, &mut Silent);
+    let mut x = ws.knots()[ahead].x;
+    disturb(&mut x);
+    let p2 = p.advance(ahead, &x).unwrap();
+    ws.shift(ahead);
     let warm_settings = Settings {
         warm_start: true,
         ..Settings::default()
     };
-    let mut ws = Workspace::new(&mut knots, &mut log);
     let warm = solve(&p2, &warm_settings, &mut ws, &mut Silent);
+    let out = ws.knots().to_vec();
+    (cold, warm, p2, out)
+}
+
+/// The replan converged to the optimum of the advanced problem: feasible,
+/// consistent, and the cost a cold solve of it finds.
+fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) {
     assert_eq!(warm.status, Status::Converged, "{warm:?}");
-    assert!(dynamics_gap(&p2, ws.knots()) < 1e-9);
-    assert!((ws.knots()[0].x - p2.x0).amax() == 0.0);
-    // not yet faster than a cold start (it reruns the whole continuation):
-    // making it so is the replanning work of the performance issue
+    assert!((p2.time(0) - 1.0).abs() < 1e-12);
+    assert_eq!(knots.len(), p2.knots());
+    assert!((knots[0].x - p2.x0).amax() == 0.0);
+    assert!(dynamics_gap(p2, knots) < 1e-9);
+    let report = ConstraintReport::new(p2, knots);
+    assert!(report.stats.iter().all(|st| st.violated_knots == 0));
+    let again = run_problem(p2, &Settings::default());
+    assert_eq!(again.status, Status::Converged);
+    assert!(
+        (again.cost - warm.cost).abs() < 1e-6 * again.cost,
+        "cold {} warm {}",
+        again.cost,
+        warm.cost
+    );
+}
+
+fn run_problem(p: &Problem, settings: &Settings) -> Outcome {
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 4000];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    solve(p, settings, &mut ws, &mut Silent)
+}
+
+#[test]
+fn warm_started_replan_after_a_small_disturbance_takes_one_or_two_iterations() {
+    // one second later, 0.2 m higher and 0.05 m/s slower than planned: the
+    // shifted plan stays feasible, and the replan resumes at the last stage
+    let (cold, warm, p2, knots) = replan(10, |x| {
+        x[state::EZ] -= 0.2;
+        x[state::EV] -= 0.05;
+    });
+    assert_eq!(cold.status, Status::Converged);
     eprintln!(
         "cold {} iterations, warm {}",
         cold.iterations, warm.iterations
     );
+    assert!(warm.iterations <= 2, "{warm:?}");
+    check_replan(&warm, &p2, &knots);
+}
+
+#[test]
+fn warm_started_replan_after_a_large_disturbance_converges() {
+    // 2 m higher and 1 m/s slower: the regulator's correction pushes the load
+    // factor out of its narrow band, so the replan reruns the continuation
+    // (more iterations than the cold solve: reported, not a speed-up)
+    let (cold, warm, p2, knots) = replan(10, |x| {
+        x[state::EZ] -= 2.0;
+        x[state::EV] -= 1.0;
+    });
+    eprintln!(
+        "cold {} iterations, warm {}",
+        cold.iterations, warm.iterations
+    );
+    check_replan(&warm, &p2, &knots);
+}
+
+#[test]
+fn advance_rejects_bad_replans() {
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    assert_eq!(
+        p.advance(p.steps, &p.x0).unwrap_err().field,
+        "advance steps"
+    );
+    let mut x = p.x0;
+    x[state::EV] = f64::NAN;
+    assert_eq!(p.advance(1, &x).unwrap_err().field, "e_v");
 }
 
 #[test]
