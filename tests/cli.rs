@@ -99,6 +99,7 @@ fn identical_runs_give_byte_identical_logs_and_summary_json() {
             "solve_time_s",
             "dt_s",
             "knots",
+            "workspace_bytes",
         ] {
             assert!(v.get(key).is_some(), "summary lacks {key}");
         }

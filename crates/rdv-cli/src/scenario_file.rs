@@ -171,6 +171,26 @@ pub struct WeightsSection {
     pub p_reg: [f64; 9],
 }
 
+/// `solver.second_order`: which second derivatives second-order directions use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[allow(missing_docs)]
+pub enum SecondOrder {
+    None,
+    Cost,
+    Full,
+}
+
+impl From<SecondOrder> for rdv_core::pronto::Curvature {
+    fn from(s: SecondOrder) -> Self {
+        match s {
+            SecondOrder::None => Self::None,
+            SecondOrder::Cost => Self::Cost,
+            SecondOrder::Full => Self::Full,
+        }
+    }
+}
+
 /// `[solver]`
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -195,7 +215,8 @@ pub struct SolverSection {
     pub feasibility_tracking_scale: f64,
     pub feasibility_eps_final: f64,
     pub max_refinements: usize,
-    pub second_order: bool,
+    pub second_order: SecondOrder,
+    pub second_order_switch: usize,
     pub first_order_iterations: usize,
 }
 
@@ -395,7 +416,8 @@ impl ScenarioFile {
             feasibility_tracking_scale: s.feasibility_tracking_scale,
             feasibility_eps_final: s.feasibility_eps_final,
             max_refinements: s.max_refinements,
-            second_order: s.second_order,
+            second_order: s.second_order.into(),
+            second_order_switch: s.second_order_switch,
             first_order_iterations: s.first_order_iterations,
             warm_start: false,
         };

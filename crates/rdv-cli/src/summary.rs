@@ -70,6 +70,7 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
         "dynamics_gap": finite_or_null(sol.dynamics_gap),
         "dt_s": sol.problem.dt,
         "knots": sol.t.len(),
+        "workspace_bytes": sol.t.len() * rdv_core::pronto::Workspace::bytes_per_knot(),
         "horizon_s": sol.t.last().copied().unwrap_or(0.0),
     });
     if include_timing {

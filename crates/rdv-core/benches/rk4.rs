@@ -1,9 +1,11 @@
-//! One RK4 step of the error dynamics: value only, with Jacobians, and with
-//! the costate-weighted Hessian (SPEC 9), at a point in the turn of turn90
-//! where the curvature blends.
+//! The per-knot work of one PRONTO iteration at a point in the turn of
+//! turn90 where the curvature blends: one RK4 step of the error dynamics
+//! (value only, with Jacobians, with the costate-weighted Hessian, SPEC 9),
+//! and the knot's cost derivatives (first-order and exact).
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use rdv_core::problem::{KnotKind, Problem, Relaxation, StageParams};
 use rdv_core::rk4::{step, step_hessian, step_hessian_reference, step_jacobian, Input, State};
 use rdv_core::scenario::Scenario;
 use std::hint::black_box;
@@ -27,6 +29,36 @@ fn bench(c: &mut Criterion) {
     g.bench_function("step_hessian_full_dual", |b| {
         b.iter(|| step_hessian_reference(&model, black_box(&x), black_box(&u), dt, black_box(&lam)))
     });
+    g.finish();
+    let Ok(p) = Problem::new(&Scenario::turn90(), 0.5) else {
+        return;
+    };
+    let (xd, ud) = p.desired(80.0);
+    let sp = StageParams {
+        eps: 1e-4,
+        delta: 1e-3,
+        kappa: 1.0,
+        rho: 20.0,
+        tracking_scale: 1.0,
+    };
+    let rel = Relaxation::default();
+    let mut g = c.benchmark_group("knot_cost");
+    for (name, gauss_newton) in [("first_order", true), ("second_order", false)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                p.cost_derivatives(
+                    KnotKind::Interior,
+                    black_box(&x),
+                    black_box(&u),
+                    &xd,
+                    &ud,
+                    &sp,
+                    &rel,
+                    gauss_newton,
+                )
+            })
+        });
+    }
     g.finish();
 }
 

@@ -1,9 +1,13 @@
-//! Full solves (issue 3): straight, k_aggr = 0.5, dt = 0.1, from SPEC 8's
-//! initial trajectory; prints the iteration count and where one solve's
-//! time goes.
+//! Full solves from SPEC 8's initial trajectory: straight, k_aggr 0, 0.5, 1
+//! at dt 0.1 and 0.05 (turn90 k_aggr 0.5 at dt 0.1 too with
+//! `RDV_BENCH_TURN90=1`: about 20 s a solve); and a warm-started replan
+//! against the cold solve of the same problem (receding horizon: one second
+//! later, 0.2 m higher and 0.05 m/s slower than planned). Prints the
+//! iteration count and where one solve's time goes.
 #![allow(missing_docs, clippy::unwrap_used)]
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use rdv_core::model::state;
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Workspace};
 use rdv_core::scenario::Scenario;
@@ -16,34 +20,92 @@ impl Environment for Clock {
     }
 }
 
+fn solve_into(
+    p: &Problem,
+    settings: &Settings,
+    knots: &mut [Knot],
+    log: &mut [IterationRecord],
+) -> usize {
+    let mut ws = Workspace::new(knots, log);
+    solve(p, settings, &mut ws, &mut Clock(Instant::now())).iterations
+}
+
 fn bench(c: &mut Criterion) {
-    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-    let mut knots = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 4000];
     let settings = Settings::default();
-    {
-        let mut ws = Workspace::new(&mut knots, &mut log);
-        let out = solve(&p, &settings, &mut ws, &mut Clock(Instant::now()));
-        let t = out.timing;
-        let per = |v: f64| 1e3 * v / out.iterations as f64;
-        eprintln!(
-            "straight k_aggr 0.5: {:?}, {} iterations, {} knots, {} B/knot; per iteration: linearisation {:.2} ms, direction {:.2} ms, line search {:.2} ms",
-            out.status,
-            out.iterations,
-            p.knots(),
-            Workspace::bytes_per_knot(),
-            per(t.linearisation),
-            per(t.direction),
-            per(t.line_search)
-        );
-    }
+    let mut log = vec![IterationRecord::default(); 4000];
     let mut g = c.benchmark_group("solve");
     g.sample_size(10);
-    g.bench_function("straight_k0.5_dt0.1", |b| {
-        b.iter(|| {
+    let mut cases = vec![];
+    for dt in [0.1, 0.05] {
+        for k in [0.0, 0.5, 1.0] {
+            cases.push(("straight", Scenario::straight(), k, dt));
+        }
+    }
+    if std::env::var_os("RDV_BENCH_TURN90").is_some() {
+        cases.push(("turn90", Scenario::turn90(), 0.5, 0.1));
+    }
+    for (name, mut sc, k, dt) in cases {
+        sc.dt = dt;
+        let p = Problem::new(&sc, k).unwrap();
+        let mut knots = vec![Knot::default(); p.knots()];
+        {
             let mut ws = Workspace::new(&mut knots, &mut log);
-            solve(&p, &settings, &mut ws, &mut Clock(Instant::now()))
-        })
+            let out = solve(&p, &settings, &mut ws, &mut Clock(Instant::now()));
+            let t = out.timing;
+            let per = |v: f64| 1e3 * v / out.iterations.max(1) as f64;
+            eprintln!(
+                "{name} k_aggr {k} dt {dt}: {:?}, {} iterations, {} knots, {} B/knot; per iteration: linearisation {:.2} ms, direction {:.2} ms, line search {:.2} ms",
+                out.status,
+                out.iterations,
+                p.knots(),
+                Workspace::bytes_per_knot(),
+                per(t.linearisation),
+                per(t.direction),
+                per(t.line_search)
+            );
+        }
+        g.bench_function(format!("{name}_k{k}_dt{dt}"), |b| {
+            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log))
+        });
+    }
+    g.finish();
+
+    // replanning: the cold solve of the advanced problem against a warm
+    // start from the shifted plan
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut plan = vec![Knot::default(); p.knots()];
+    solve_into(&p, &settings, &mut plan, &mut log);
+    let ahead = 10;
+    let mut x = plan[ahead].x;
+    x[state::EZ] -= 0.2;
+    x[state::EV] -= 0.05;
+    let p2 = p.advance(ahead, &x).unwrap();
+    let mut shifted = plan.clone();
+    Workspace::new(&mut shifted, &mut []).shift(ahead);
+    let warm = Settings {
+        warm_start: true,
+        ..settings
+    };
+    let mut knots = vec![Knot::default(); p.knots()];
+    eprintln!(
+        "replan: cold {} iterations, warm {}",
+        solve_into(&p2, &settings, &mut knots, &mut log),
+        {
+            knots.copy_from_slice(&shifted);
+            solve_into(&p2, &warm, &mut knots, &mut log)
+        }
+    );
+    let mut g = c.benchmark_group("replan");
+    g.sample_size(10);
+    g.bench_function("cold", |b| {
+        b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log))
+    });
+    g.bench_function("warm", |b| {
+        b.iter_batched_ref(
+            || shifted.clone(),
+            |k| solve_into(&p2, &warm, k, &mut log),
+            BatchSize::LargeInput,
+        )
     });
     g.finish();
 }

@@ -65,8 +65,12 @@ fn main() {
     if let Some(v) = env("STOL") {
         settings.stage_tolerance = v;
     }
+    if let Some(v) = env("SWITCH") {
+        settings.second_order_switch = v as usize;
+    }
     if let Some(v) = env("SECOND") {
-        settings.second_order = v != 0.0;
+        use rdv_core::pronto::Curvature;
+        settings.second_order = [Curvature::None, Curvature::Cost, Curvature::Full][v as usize];
     }
     if let Some(v) = env("EF") {
         settings.eps_final = v;

@@ -20,6 +20,23 @@ use nalgebra::{SMatrix, SVector};
 /// A `4 x 9` gain.
 pub type Gain = SMatrix<f64, NU, NX>;
 
+/// Which second derivatives a second-order search direction uses (SPEC 9,
+/// step 3). Every level keeps the tracking cost's Hessian and the barrier's
+/// Gauss-Newton term `beta'' grad z grad z^T`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Curvature {
+    /// Nothing more: every direction is first-order (Gauss-Newton).
+    None,
+    /// Plus the constraints' curvature `beta' hess z`: the exact Hessian of
+    /// each knot's cost. Measured to recover all of Newton's iteration
+    /// savings on the straight scenario at about a third of its cost per
+    /// iteration (the RK4 Hessian is the expensive part).
+    Cost,
+    /// Plus the costate-weighted RK4 Hessian `sum_i lambda_i hess F_i`:
+    /// PRONTO's Newton direction, quadratically convergent.
+    Full,
+}
+
 /// Solver settings (SPEC 9). Defaults serve both scenarios and every `k_aggr`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
@@ -65,15 +82,17 @@ pub struct Settings {
     /// Most extra stages at the final `eps` that shrink `delta` until it is
     /// below every margin (SPEC 9, step 6).
     pub max_refinements: usize,
-    /// Whether search directions carry the second-order terms of SPEC 9,
-    /// step 3 (the costate-weighted RK4 Hessian and the constraints'
-    /// curvature): Newton's method, quadratic near the solution. Without
-    /// them (the default) every direction is the first-order, Gauss-Newton
-    /// one: about 6x cheaper per iteration, and fewer iterations in all on
-    /// both built-in scenarios (measured; see README "Performance").
-    pub second_order: bool,
-    /// With `second_order`: number of first (whole-solve) iterations taken
-    /// first-order anyway.
+    /// The second-order terms the search directions carry when they are
+    /// second-order (SPEC 9, step 3); see [`Curvature`].
+    pub second_order: Curvature,
+    /// In each stage directions start first-order (Gauss-Newton, about a
+    /// tenth of the cost) and switch to `second_order` for the rest of the
+    /// stage after this many consecutive short steps (the line search cut
+    /// the step below 1/2: the first-order model misses curvature that
+    /// matters). 0: `second_order` from the first iteration.
+    pub second_order_switch: usize,
+    /// With `second_order_switch = 0`: number of first (whole-solve)
+    /// iterations taken first-order anyway.
     pub first_order_iterations: usize,
     /// Start from the trajectory already in the workspace (projected onto the
     /// dynamics from the new initial state) instead of SPEC 8's initial one,
@@ -105,7 +124,8 @@ impl Default for Settings {
             feasibility_tracking_scale: 1e-3,
             feasibility_eps_final: 1e-4,
             max_refinements: 8,
-            second_order: false,
+            second_order: Curvature::Cost,
+            second_order_switch: 2,
             first_order_iterations: 3,
             warm_start: false,
         }
@@ -471,8 +491,9 @@ impl Pronto<'_, '_, '_> {
     }
 
     /// Search direction by the backward Riccati sweep and forward pass
-    /// (SPEC 9, steps 2-3); second-order unless `first_order`.
-    fn direction(&mut self, sp: &StageParams, first_order: bool) -> Direction {
+    /// (SPEC 9, steps 2-3) with the second derivatives `curvature` names.
+    fn direction(&mut self, sp: &StageParams, curvature: Curvature) -> Direction {
+        let first_order = curvature == Curvature::None;
         let (p, n) = (self.p, self.n);
         let Some(last) = self.knots.get(n).copied() else {
             return Direction::Failed(n);
@@ -504,7 +525,7 @@ impl Pronto<'_, '_, '_> {
             let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
             let gu = Input::from_fn(|i, _| g.get(NX + i).copied().unwrap_or(0.0));
             // W_k: Hessian of l plus the projection's second-order term (SPEC 9, step 3)
-            let w: HessXU = if first_order {
+            let w: HessXU = if curvature != Curvature::Full {
                 hl
             } else {
                 let (_, _, _, hf) = step_hessian(&p.model, &kn.x, &kn.u, p.dt, &lambda);
@@ -724,6 +745,7 @@ impl Pronto<'_, '_, '_> {
             } else {
                 stage_tolerance
             };
+            let mut short_steps = 0usize;
             loop {
                 let t_start = self.elapsed();
                 if self.linearised != Some(self.n) {
@@ -737,13 +759,26 @@ impl Pronto<'_, '_, '_> {
                 }
                 let t_linearised = self.elapsed();
                 self.timing.linearisation += t_linearised - t_start;
-                let mut first_order = !s.second_order || self.iteration < s.first_order_iterations;
-                let mut dir = self.direction(sp, first_order);
+                let second = if s.second_order_switch == 0 {
+                    self.iteration >= s.first_order_iterations
+                } else {
+                    short_steps >= s.second_order_switch
+                };
+                let mut curvature = if second {
+                    s.second_order
+                } else {
+                    Curvature::None
+                };
+                let mut dir = self.direction(sp, curvature);
                 let uphill = matches!(dir, Direction::Found { dh } if dh >= 0.0);
-                if !first_order && (uphill || matches!(dir, Direction::NotPositiveDefinite)) {
-                    first_order = true;
-                    dir = self.direction(sp, true);
+                if curvature != Curvature::None
+                    && (uphill || matches!(dir, Direction::NotPositiveDefinite))
+                {
+                    // SPEC 9 step 3: not positive definite, drop the second-order terms
+                    curvature = Curvature::None;
+                    dir = self.direction(sp, curvature);
                 }
+                let first_order = curvature == Curvature::None;
                 let dh = match dir {
                     Direction::Found { dh } => dh,
                     Direction::NotPositiveDefinite => {
@@ -805,6 +840,11 @@ impl Pronto<'_, '_, '_> {
                     break;
                 };
                 self.accept();
+                if gamma < 0.5 {
+                    short_steps += 1;
+                } else if short_steps < s.second_order_switch {
+                    short_steps = 0;
+                }
                 value = trial;
                 let rec = IterationRecord {
                     iteration: self.iteration,
@@ -1178,7 +1218,7 @@ mod tests {
             tracking_scale: 1.0,
         };
         solver.linearise().unwrap();
-        let Direction::Found { dh } = solver.direction(&sp, false) else {
+        let Direction::Found { dh } = solver.direction(&sp, Curvature::Full) else {
             panic!()
         };
         let g = |s: &mut Pronto, gamma: f64| {

@@ -8,7 +8,8 @@ use rdv_core::constraints::CONSTRAINTS;
 use rdv_core::model::{input, state};
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{
-    solve, Environment, IterationRecord, Knot, Outcome, Settings, Silent, Status, Workspace,
+    solve, Curvature, Environment, IterationRecord, Knot, Outcome, Settings, Silent, Status,
+    Workspace,
 };
 use rdv_core::rk4::State;
 use rdv_core::scenario::Scenario;
@@ -98,7 +99,8 @@ case!(turn90_k1, Scenario::turn90(), 1.0, true);
 #[test]
 fn newton_decrement_converges_quadratically() {
     let newton = Settings {
-        second_order: true,
+        second_order: Curvature::Full,
+        second_order_switch: 0,
         ..Settings::default()
     };
     let s = run(&Scenario::straight(), 0.5, &newton, &mut Silent);
@@ -136,14 +138,16 @@ fn newton_decrement_converges_quadratically() {
 
 #[test]
 fn first_and_second_order_directions_reach_the_same_optimum() {
-    // Gauss-Newton (the default) and Newton directions share the problem,
-    // the merit and the stopping rule; they must agree on the solution.
+    // the default directions (first-order, then the cost's exact Hessian)
+    // and Newton's share the problem, the merit and the stopping rule; they
+    // must agree on the solution
     let gauss_newton = solved(&Scenario::straight(), 0.5);
     let newton = run(
         &Scenario::straight(),
         0.5,
         &Settings {
-            second_order: true,
+            second_order: Curvature::Full,
+            second_order_switch: 0,
             ..Settings::default()
         },
         &mut Silent,

@@ -1,0 +1,150 @@
+#!/usr/bin/env python3
+"""rdv against CasADi + IPOPT on the same discretised problem, in one run.
+
+For every row (scenario, k_aggr, dt) it runs `rdv solve` and
+`bench/casadi_ref.py` as separate processes on this machine, one after the
+other, and prints a table: solver time (the solver call only) and whole
+process time, iterations, cost, rendezvous time, worst violation, peak
+resident memory, and the time ratios CasADi / rdv. The two implementations
+agreeing (cost within 1 %, rendezvous within 0.5 s) is also a correctness
+check of rdv; a row that does not is flagged.
+
+Then the scaling of rdv's solve time with the number of knots (dt 0.2, 0.1,
+0.05, 0.025 on the straight scenario, k_aggr 0.5) with the fitted exponent.
+
+    python bench/compare.py                # straight k 0, 0.5, 1 at dt 0.1 and 0.05
+    python bench/compare.py --turn90       # and turn90 k 0.5 at dt 0.1 (minutes for IPOPT)
+    python bench/compare.py --quick        # straight at dt 0.1 only
+    python bench/compare.py --json out.json
+
+Needs the release `rdv` (cargo build --release) and bench/requirements.txt.
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = {"straight": ROOT / "scenarios/straight.toml", "turn90": ROOT / "scenarios/turn90.toml"}
+
+
+def rdv_row(rdv, scenario, k, dt, tmp):
+    summary = tmp / "summary.json"
+    cmd = [rdv, "solve", "--scenario", SCENARIOS[scenario], "--kaggr", str(k), "--dt", str(dt),
+           "--quiet", "--out", tmp / "log.mcap", "--summary-json", summary]
+    _, wall, rss = timed(cmd)
+    s = json.loads(summary.read_text())
+    worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
+    return dict(solve=s["solve_time_s"], process=wall, iterations=s["iterations"], cost=s["cost"],
+                rendezvous=s["rendezvous_time_s"], worst=worst, rss=rss, status=s["status"],
+                knots=s["knots"], workspace=s["workspace_bytes"])
+
+
+def casadi_row(python, scenario, k, dt):
+    cmd = [python, ROOT / "bench/casadi_ref.py", SCENARIOS[scenario], "--kaggr", str(k),
+           "--dt", str(dt)]
+    out, wall, rss = timed(cmd)
+    s = json.loads(out.decode().strip().splitlines()[-1])
+    worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
+    return dict(solve=s["solve_time_s"], process=wall, iterations=s["iterations"], cost=s["cost"],
+                rendezvous=s["rendezvous_time_s"], worst=worst, rss=rss, status=s["status"],
+                knots=s["knots"])
+
+
+def timed(cmd):
+    """Runs `cmd` and returns (stdout, wall seconds, peak RSS MiB of that process)."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    out = proc.stdout.read()
+    err = proc.stderr.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    code = os.waitstatus_to_exitcode(status)
+    if code not in (0, 3):  # rdv: 3 = solved, not converged
+        sys.exit(f"{' '.join(map(str, cmd))} failed ({code}):\n{err.decode()}")
+    return out, wall, usage.ru_maxrss / 1024.0
+
+
+def fmt_worst(w):
+    name, v = w
+    return "none" if v <= 0 else f"{name} {v:.3g}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rdv", default=str(ROOT / "target/release/rdv"))
+    ap.add_argument("--python", default=sys.executable, help="Python with casadi")
+    ap.add_argument("--turn90", action="store_true")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--no-casadi", action="store_true", help="rdv rows and scaling only")
+    ap.add_argument("--json", help="also write the rows to this file")
+    args = ap.parse_args()
+    rows = [("straight", k, 0.1) for k in (0.0, 0.5, 1.0)]
+    if not args.quick:
+        rows += [("straight", k, 0.05) for k in (0.0, 0.5, 1.0)]
+    if args.turn90:
+        rows += [("turn90", 0.5, 0.1)]
+    results = []
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        for scenario, k, dt in rows:
+            r = rdv_row(args.rdv, scenario, k, dt, tmp)
+            c = None if args.no_casadi else casadi_row(args.python, scenario, k, dt)
+            results.append(dict(scenario=scenario, kaggr=k, dt=dt, rdv=r, casadi=c))
+            print(f"  {scenario} k={k} dt={dt}: rdv {r['solve']:.3f} s"
+                  + ("" if c is None else f", CasADi {c['solve']:.2f} s"), file=sys.stderr)
+        scaling = []
+        for dt in (0.2, 0.1, 0.05, 0.025):
+            r = rdv_row(args.rdv, "straight", 0.5, dt, tmp)
+            scaling.append(dict(dt=dt, **r))
+
+    print("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv process [s] | rdv its | rdv cost"
+          " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB] | IPOPT solve [s] | IPOPT process [s]"
+          " | IPOPT its | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB]"
+          " | ratio solve | ratio process | cost diff | T_r diff [s] |")
+    print("|" + "---|" * 22)
+    for row in results:
+        r, c = row["rdv"], row["casadi"]
+        line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {r['solve']:.3f}"
+                f" | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
+                f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
+        if c is None:
+            line += " |" + " - |" * 11
+        else:
+            dc = (r["cost"] - c["cost"]) / c["cost"]
+            dtr = (r["rendezvous"] - c["rendezvous"]) if c["rendezvous"] is not None else math.nan
+            flag = "" if abs(dc) <= 0.01 and abs(dtr) <= 0.5 else " (disagree)"
+            line += (f" | {c['solve']:.2f} | {c['process']:.2f} | {c['iterations']} | {c['cost']:.4f}"
+                     f" | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])} | {c['rss']:.1f}"
+                     f" | {c['solve'] / r['solve']:.0f}x | {c['process'] / r['process']:.0f}x"
+                     f" | {100 * dc:+.3f} %{flag} | {dtr:+.3f} |")
+        print(line)
+
+    print()
+    print("rdv scaling (straight, k_aggr 0.5): solve time against knots")
+    print("| dt | knots | iterations | solve [s] | per knot and iteration [us] | workspace [B/knot] | RSS [MiB] |")
+    print("|---|---|---|---|---|---|---|")
+    for s in scaling:
+        per = 1e6 * s["solve"] / (s["knots"] * max(s["iterations"], 1))
+        print(f"| {s['dt']} | {s['knots']} | {s['iterations']} | {s['solve']:.3f} | {per:.2f}"
+              f" | {s['workspace'] // s['knots']} | {s['rss']:.1f} |")
+    xs = [math.log(s["knots"]) for s in scaling]
+    ys = [math.log(s["solve"]) for s in scaling]
+    ws = [math.log(s["solve"] / max(s["iterations"], 1)) for s in scaling]
+    def slope(a, b):
+        ma, mb = sum(a) / len(a), sum(b) / len(b)
+        return sum((p - ma) * (q - mb) for p, q in zip(a, b)) / sum((p - ma) ** 2 for p in a)
+    print(f"fitted exponent: solve time ~ knots^{slope(xs, ys):.2f};"
+          f" time per iteration ~ knots^{slope(xs, ws):.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(dict(rows=results, scaling=scaling), indent=1))
+
+
+if __name__ == "__main__":
+    main()
