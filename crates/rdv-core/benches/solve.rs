@@ -1,6 +1,6 @@
 //! Full solves from SPEC 8's initial trajectory: straight, k_aggr 0, 0.5, 1
-//! at dt 0.1 and 0.05 (turn90 k_aggr 0.5 at dt 0.1 too with
-//! `RDV_BENCH_TURN90=1`: about 20 s a solve); and a warm-started replan
+//! at dt 0.1 and 0.05 (turn90 k_aggr 0.5 at both too with
+//! `RDV_BENCH_TURN90=1`: 15 to 40 s a solve); and a warm-started replan
 //! against the cold solve of the same problem (receding horizon: one second
 //! later, 0.2 m higher and 0.05 m/s slower than planned). Prints the
 //! iteration count and where one solve's time goes.
@@ -42,7 +42,9 @@ fn bench(c: &mut Criterion) {
         }
     }
     if std::env::var_os("RDV_BENCH_TURN90").is_some() {
-        cases.push(("turn90", Scenario::turn90(), 0.5, 0.1));
+        for dt in [0.1, 0.05] {
+            cases.push(("turn90", Scenario::turn90(), 0.5, dt));
+        }
     }
     for (name, mut sc, k, dt) in cases {
         sc.dt = dt;
