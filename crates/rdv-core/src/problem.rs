@@ -383,13 +383,7 @@ impl Problem {
             "fewer than the problem's steps",
         )?;
         for (v, name) in x0.iter().zip(crate::model::state::NAMES.iter()) {
-            if !v.is_finite() {
-                return Err(InputError {
-                    field: name,
-                    value: *v,
-                    allowed: "a finite number",
-                });
-            }
+            finite(name, *v)?;
         }
         let (uav0, ugv0) = self.model.to_inertial(&(*x0).into());
         Ok(Self {

@@ -456,11 +456,14 @@ impl Pronto<'_, '_, '_> {
         }
     }
 
-    /// Linearises the dynamics along the current trajectory and, at the
-    /// first linearisation of a stage, computes the regulator `K` of the
-    /// projection operator along it (SPEC 9, step 1).
+    /// Linearises the dynamics along the current trajectory (unless that is
+    /// already done) and, at the first linearisation of a stage, computes
+    /// the regulator `K` of the projection operator along it (SPEC 9, step 1).
     fn linearise(&mut self) -> Result<(), usize> {
         let (p, n) = (self.p, self.n);
+        if self.linearised == Some(n) {
+            return Ok(());
+        }
         for (k, kn) in self.knots.iter_mut().enumerate().take(n) {
             let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
             if !(a.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite())) {
@@ -472,10 +475,17 @@ impl Pronto<'_, '_, '_> {
         // any stabilising K defines a valid projection with the same fixed
         // points; recomputing it once per stage halves the linearisation
         // (measured: same iterations on straight, 584 against 597 on turn90)
-        if self.regulator == Some((self.stage, n)) {
-            return Ok(());
+        if self.regulator != Some((self.stage, n)) {
+            self.regulate()?;
+            self.regulator = Some((self.stage, n));
         }
-        self.regulator = Some((self.stage, n));
+        self.linearised = Some(n);
+        Ok(())
+    }
+
+    /// The regulator `K` along the linearisation (discrete Riccati, backward).
+    fn regulate(&mut self) -> Result<(), usize> {
+        let (p, n) = (self.p, self.n);
         let w = &p.weights;
         let mut pm = JacX::from_diagonal(&SVector::from(w.p_reg));
         let q = JacX::from_diagonal(&SVector::from(w.q_reg.map(|v| v * p.dt)));
@@ -759,14 +769,11 @@ impl Pronto<'_, '_, '_> {
             let mut short_steps = 0usize;
             loop {
                 let t_start = self.elapsed();
-                if self.linearised != Some(self.n) {
-                    if let Err(k) = self.linearise() {
-                        return Err(Status::NumericalFailure {
-                            phase: Phase::Linearisation,
-                            knot: k,
-                        });
-                    }
-                    self.linearised = Some(self.n);
+                if let Err(k) = self.linearise() {
+                    return Err(Status::NumericalFailure {
+                        phase: Phase::Linearisation,
+                        knot: k,
+                    });
                 }
                 let t_linearised = self.elapsed();
                 self.timing.linearisation += t_linearised - t_start;

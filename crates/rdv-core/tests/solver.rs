@@ -23,7 +23,10 @@ struct Solved {
 }
 
 fn run(sc: &Scenario, k_aggr: f64, settings: &Settings, env: &mut dyn Environment) -> Solved {
-    let problem = Problem::new(sc, k_aggr).unwrap();
+    run_problem(Problem::new(sc, k_aggr).unwrap(), settings, env)
+}
+
+fn run_problem(problem: Problem, settings: &Settings, env: &mut dyn Environment) -> Solved {
     let mut knots = vec![Knot::default(); problem.knots()];
     let mut log = vec![IterationRecord::default(); 4000];
     let mut ws = Workspace::new(&mut knots, &mut log);
@@ -369,10 +372,7 @@ fn settings_out_of_range_are_named_and_nothing_is_computed() {
 /// disturbance, re-solve the advanced problem from the measured state,
 /// warm-started from the shifted plan. Returns (cold, warm) outcomes and the
 /// replanned problem and trajectory.
-pub fn replan(
-    ahead: usize,
-    disturb: impl Fn(&mut State),
-) -> (Outcome, Outcome, Problem, Vec<Knot>) {
+fn replan(ahead: usize, disturb: impl Fn(&mut State)) -> (Outcome, Outcome, Problem, Vec<Knot>) {
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
     let mut log = vec![IterationRecord::default(); 4000];
@@ -401,7 +401,7 @@ fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) {
     assert!(dynamics_gap(p2, knots) < 1e-9);
     let report = ConstraintReport::new(p2, knots);
     assert!(report.stats.iter().all(|st| st.violated_knots == 0));
-    let again = run_problem(p2, &Settings::default());
+    let again = run_problem(*p2, &Settings::default(), &mut Silent).outcome;
     assert_eq!(again.status, Status::Converged);
     assert!(
         (again.cost - warm.cost).abs() < 1e-6 * again.cost,
@@ -409,13 +409,6 @@ fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) {
         again.cost,
         warm.cost
     );
-}
-
-fn run_problem(p: &Problem, settings: &Settings) -> Outcome {
-    let mut knots = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 4000];
-    let mut ws = Workspace::new(&mut knots, &mut log);
-    solve(p, settings, &mut ws, &mut Silent)
 }
 
 #[test]
