@@ -4,8 +4,11 @@
 //! Data flows one way: [`scenario_file`] -> [`run`] (problem, solver,
 //! solution) -> [`summary`] and [`log`].
 
+pub mod certify;
 pub mod error;
 pub mod log;
+pub mod nlp;
+pub mod polish;
 pub mod run;
 pub mod scenario_file;
 pub mod summary;

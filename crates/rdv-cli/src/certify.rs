@@ -1,0 +1,773 @@
+//! An offline certificate of a trajectory for the hard-constrained NLP
+//! ([`crate::nlp`]): primal feasibility, first-order optimality with
+//! multipliers fitted to the trajectory alone, and second-order sufficiency
+//! from the inertia of the KKT matrix (sparse `LDL^T` with `faer`).
+//!
+//! The certificate uses nothing from the solver that produced the trajectory
+//! (no barrier weights, no costates): it can check PRONTO's output, the
+//! [`polish`](crate::polish)ed one, or a trajectory read from a log.
+
+use crate::nlp::{add_transpose_product, Derivatives, Entry, Nlp, Trajectory, Values};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use rdv_core::constraints::{physical_violation, CONSTRAINTS, NC};
+use rdv_core::model::{input, state, NU, NX, NXU};
+use rdv_core::problem::Problem;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Tolerances of the certificate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CertifyOptions {
+    /// Largest dynamics gap `|x_{k+1} - F(x_k, u_k)|` and scaled constraint
+    /// value `c_j` accepted as feasible.
+    pub feasibility_tolerance: f64,
+    /// Largest relative stationarity residual accepted (see [`Stationarity::relative`]).
+    pub stationarity_tolerance: f64,
+    /// A constraint with scaled value `c_j >= -active_tolerance` is active:
+    /// it may carry a multiplier.
+    pub active_tolerance: f64,
+    /// Regularisations `delta` of the KKT matrix's constraint block tried
+    /// in turn (see [`SecondOrder`]).
+    pub kkt_regularisation: [f64; 4],
+}
+
+impl Default for CertifyOptions {
+    fn default() -> Self {
+        Self {
+            feasibility_tolerance: 1e-6,
+            stationarity_tolerance: 1e-6,
+            active_tolerance: 1e-6,
+            kkt_regularisation: [1e-2, 1e-4, 1e-6, 1e-8],
+        }
+    }
+}
+
+/// The verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Feasible, stationary, second-order sufficient: a strict local optimum.
+    CertifiedLocalOptimum,
+    /// Feasible, but a first- or second-order condition is not shown (see `reasons`).
+    FeasibleNotCertified,
+    /// The dynamics or a constraint is violated beyond tolerance (see `violations`).
+    Infeasible,
+}
+
+impl Verdict {
+    /// Text for people.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Verdict::CertifiedLocalOptimum => "certified local optimum",
+            Verdict::FeasibleNotCertified => "feasible but not certified",
+            Verdict::Infeasible => "infeasible",
+        }
+    }
+}
+
+/// A constraint violated beyond tolerance.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// Constraint name (as in [`CONSTRAINTS`]).
+    pub constraint: &'static str,
+    /// Unit of `worst`.
+    pub unit: &'static str,
+    /// Worst violation in that unit.
+    pub worst: f64,
+    /// Time of the worst violation \[s\].
+    pub worst_time_s: f64,
+    /// First and last time it is violated \[s\].
+    pub first_time_s: f64,
+    /// Last time it is violated \[s\].
+    pub last_time_s: f64,
+    /// Knots where it is violated.
+    pub knots: usize,
+}
+
+/// First-order (KKT) conditions with least-squares multipliers.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stationarity {
+    /// `max |grad_w L|` over all variables, Lagrangian units.
+    pub residual: f64,
+    /// `residual` divided by the largest of `max |grad J|`, `max |J_eq^T y_eq|`
+    /// and `max |J_in^T y_in|`: the size of what is left against the size of
+    /// the terms that must cancel.
+    pub relative: f64,
+    /// The variable with the largest residual, e.g. `u2 at t = 51.3 s`.
+    pub worst_variable: String,
+    /// Active inequality rows (carry a multiplier).
+    pub active: usize,
+    /// Of which strongly active (multiplier above `1e-6` of the largest).
+    pub strongly_active: usize,
+    /// Largest inequality multiplier.
+    pub largest_multiplier: f64,
+    /// Smallest inequality multiplier (>= 0 by construction of the fit).
+    pub smallest_multiplier: f64,
+    /// `max |y_i c_i|` over the active rows.
+    pub complementarity: f64,
+}
+
+/// Second-order sufficiency: the inertia of the KKT matrix
+/// `[H A^T; A -delta I]` with `H` the Lagrangian Hessian and `A` the Jacobian
+/// of the dynamics and the strongly active constraints. Its Schur complement
+/// is `H + A^T A / delta`, so the inertia is `(n, m, 0)` exactly when that is
+/// positive definite. On the null space of `A` that matrix is `H`, so
+/// inertia `(n, m, 0)` at any `delta` proves the reduced Hessian `Z^T H Z`
+/// positive definite (second-order sufficiency with strict
+/// complementarity); conversely, for `delta` small enough a positive
+/// definite reduced Hessian gives that inertia, so a failure is reported
+/// only at the smallest `delta` tried.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SecondOrder {
+    /// Positive, negative and zero pivots of the `LDL^T` factorisation.
+    pub inertia: Option<Inertia>,
+    /// The inertia a strict local minimum gives: `(n, m, 0)`.
+    pub expected: Inertia,
+    /// Whether `inertia == expected`.
+    pub passed: bool,
+    /// The regularisation of the reported inertia.
+    pub delta: f64,
+    /// Why the check could not be made, if it could not.
+    pub detail: Option<String>,
+}
+
+/// Inertia of a symmetric matrix: numbers of positive, negative and zero eigenvalues.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Inertia {
+    /// Positive eigenvalues.
+    pub positive: usize,
+    /// Negative eigenvalues.
+    pub negative: usize,
+    /// Zero eigenvalues.
+    pub zero: usize,
+}
+
+/// The certificate of one trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Certificate {
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Why not certified (empty when certified).
+    pub reasons: Vec<String>,
+    /// SPEC 6 cost of the trajectory.
+    pub cost: f64,
+    /// Largest dynamics gap (state units).
+    pub dynamics_gap: f64,
+    /// Worst violation of each constraint in its physical unit (0: satisfied).
+    pub worst_violation: Vec<(&'static str, f64)>,
+    /// Constraints violated beyond tolerance.
+    pub violations: Vec<Violation>,
+    /// First-order conditions (absent if the multiplier fit failed).
+    pub stationarity: Option<Stationarity>,
+    /// Second-order conditions (absent if not reached).
+    pub second_order: Option<SecondOrder>,
+    /// Tolerances used.
+    pub options: CertifyOptions,
+    /// Variables, equality rows and inequality rows of the NLP.
+    pub size: (usize, usize, usize),
+    /// Seconds the certificate took.
+    pub time_s: f64,
+}
+
+/// Multipliers of the NLP.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Multipliers {
+    /// Of the dynamics rows (`9 N`).
+    pub dynamics: Vec<f64>,
+    /// Of the inequality rows (0 on inactive rows).
+    pub constraints: Vec<f64>,
+}
+
+/// Certifies `trajectory` for `problem`'s hard-constrained NLP.
+pub fn certify(
+    problem: &Problem,
+    trajectory: &Trajectory,
+    options: &CertifyOptions,
+) -> Certificate {
+    let start = Instant::now();
+    let nlp = Nlp::new(problem);
+    let values = nlp.values(trajectory);
+    let mut reasons = Vec::new();
+    let dynamics_gap =
+        values.dynamics.iter().fold(
+            0.0f64,
+            |m, v| if v.is_nan() { f64::NAN } else { m.max(v.abs()) },
+        );
+    let (worst_violation, violations) = violations(&nlp, trajectory, &values, options);
+    // NaN gaps fail both tests
+    let gap_ok = dynamics_gap <= options.feasibility_tolerance;
+    let feasible = gap_ok && violations.is_empty();
+    if !gap_ok {
+        reasons.push(format!(
+            "dynamics gap {dynamics_gap:.3e} above {:.0e}",
+            options.feasibility_tolerance
+        ));
+    }
+    for v in &violations {
+        reasons.push(format!(
+            "{} violated by {:.4} {} at t = {:.2} s (from {:.2} to {:.2} s, {} knots)",
+            v.constraint, v.worst, v.unit, v.worst_time_s, v.first_time_s, v.last_time_s, v.knots
+        ));
+    }
+    let size = (nlp.variables(), nlp.equalities(), nlp.rows.len());
+    let mut cert = Certificate {
+        verdict: Verdict::Infeasible,
+        reasons,
+        cost: values.cost,
+        dynamics_gap,
+        worst_violation,
+        violations,
+        stationarity: None,
+        second_order: None,
+        options: *options,
+        size,
+        time_s: 0.0,
+    };
+    if !feasible {
+        cert.time_s = start.elapsed().as_secs_f64();
+        return cert;
+    }
+    let d = nlp.derivatives(trajectory);
+    let active: Vec<usize> = values
+        .constraints
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c >= -options.active_tolerance)
+        .map(|(i, _)| i)
+        .collect();
+    match fit_multipliers(&nlp, &d, &active) {
+        Err(why) => cert.reasons.push(format!("multiplier fit failed: {why}")),
+        Ok(y) => {
+            let st = stationarity(&nlp, &d, &values, &y, &active);
+            let ok1 = st.relative <= options.stationarity_tolerance;
+            if !ok1 {
+                cert.reasons.push(format!(
+                    "not stationary: relative residual {:.2e} above {:.0e} (largest at {})",
+                    st.relative, options.stationarity_tolerance, st.worst_variable
+                ));
+            }
+            let so = second_order(&nlp, trajectory, &d, &y, st.largest_multiplier, options);
+            if !so.passed {
+                cert.reasons.push(match (&so.inertia, &so.detail) {
+                    (_, Some(why)) => format!("second-order check not made: {why}"),
+                    (Some(i), None) => format!(
+                        "second-order check failed: KKT inertia ({}, {}, {}) against ({}, {}, 0): the reduced Hessian is not positive definite",
+                        i.positive, i.negative, i.zero, so.expected.positive, so.expected.negative
+                    ),
+                    (None, None) => "second-order check failed".to_string(),
+                });
+            }
+            if ok1 && so.passed {
+                cert.verdict = Verdict::CertifiedLocalOptimum;
+            } else {
+                cert.verdict = Verdict::FeasibleNotCertified;
+            }
+            cert.stationarity = Some(st);
+            cert.second_order = Some(so);
+        }
+    }
+    if cert.verdict == Verdict::Infeasible {
+        cert.verdict = Verdict::FeasibleNotCertified;
+    }
+    cert.time_s = start.elapsed().as_secs_f64();
+    cert
+}
+
+fn violations(
+    nlp: &Nlp,
+    t: &Trajectory,
+    values: &Values,
+    options: &CertifyOptions,
+) -> (Vec<(&'static str, f64)>, Vec<Violation>) {
+    let p = nlp.problem;
+    let mut worst = [0.0f64; NC];
+    let mut found: [Option<Violation>; NC] = Default::default();
+    for (r, row) in nlp.rows.iter().enumerate() {
+        let c = values.constraints.get(r).copied().unwrap_or(f64::NAN);
+        let (Some(x), u) = (t.x.get(row.knot), t.u.get(row.knot).or(t.u.last())) else {
+            continue;
+        };
+        let u: [f64; NU] = u.copied().map(Into::into).unwrap_or([0.0; NU]);
+        let phys = physical_violation(&p.model, &p.limits, &(*x).into(), &u);
+        let j = row.constraint;
+        let v = phys.get(j).copied().unwrap_or(f64::NAN);
+        if let Some(w) = worst.get_mut(j) {
+            if v > *w || v.is_nan() {
+                *w = v;
+            }
+        }
+        if c > options.feasibility_tolerance || c.is_nan() {
+            let time = p.time(row.knot);
+            let info = CONSTRAINTS[j];
+            let slot = &mut found[j];
+            match slot {
+                None => {
+                    *slot = Some(Violation {
+                        constraint: info.name,
+                        unit: info.unit,
+                        worst: v,
+                        worst_time_s: time,
+                        first_time_s: time,
+                        last_time_s: time,
+                        knots: 1,
+                    })
+                }
+                Some(s) => {
+                    s.knots += 1;
+                    s.last_time_s = time;
+                    if v > s.worst || v.is_nan() {
+                        s.worst = v;
+                        s.worst_time_s = time;
+                    }
+                }
+            }
+        }
+    }
+    (
+        CONSTRAINTS.iter().map(|i| i.name).zip(worst).collect(),
+        found.into_iter().flatten().collect(),
+    )
+}
+
+/// Least-squares multipliers: `min |grad J + J_eq^T y_eq + J_A^T y_A|^2`
+/// over `y_eq` free and `y_A >= 0` on the `active` rows, as a convex QP
+/// solved by clarabel (variables `(y_eq, y_A, r)`, `r` the residual).
+pub fn fit_multipliers(
+    nlp: &Nlp,
+    d: &Derivatives,
+    active: &[usize],
+) -> Result<Multipliers, String> {
+    let n = nlp.variables();
+    let me = nlp.equalities();
+    let na = active.len();
+    let nv = me + na + n;
+    let mut slot = vec![usize::MAX; nlp.rows.len()];
+    for (a, &r) in active.iter().enumerate() {
+        if let Some(s) = slot.get_mut(r) {
+            *s = a;
+        }
+    }
+    // rows 0..n: r - J_eq^T y_eq - J_A^T y_A = g; rows n..n+na: -y_A <= 0
+    let (mut ri, mut ci, mut vi) = (Vec::new(), Vec::new(), Vec::new());
+    for &(r, c, v) in &d.dynamics_jacobian {
+        ri.push(c);
+        ci.push(r);
+        vi.push(-v);
+    }
+    for &(r, c, v) in &d.constraint_jacobian {
+        if let Some(&a) = slot.get(r).filter(|a| **a != usize::MAX) {
+            ri.push(c);
+            ci.push(me + a);
+            vi.push(-v);
+        }
+    }
+    for i in 0..n {
+        ri.push(i);
+        ci.push(me + na + i);
+        vi.push(1.0);
+    }
+    for a in 0..na {
+        ri.push(n + a);
+        ci.push(me + a);
+        vi.push(-1.0);
+    }
+    let a_mat = CscMatrix::new_from_triplets(n + na, nv, ri, ci, vi);
+    let p_mat = CscMatrix::new_from_triplets(
+        nv,
+        nv,
+        (me + na..nv).collect(),
+        (me + na..nv).collect(),
+        vec![1.0; n],
+    );
+    let q = vec![0.0; nv];
+    let mut b = d.gradient.clone();
+    b.extend(std::iter::repeat_n(0.0, na));
+    let cones = [
+        SupportedConeT::ZeroConeT(n),
+        SupportedConeT::NonnegativeConeT(na),
+    ];
+    let cones: Vec<_> = cones
+        .into_iter()
+        .filter(|c| !matches!(c, SupportedConeT::NonnegativeConeT(0)))
+        .collect();
+    let sol = solve_qp(&p_mat, &q, &a_mat, &b, &cones)?;
+    let mut y_in = vec![0.0; nlp.rows.len()];
+    for (a, &r) in active.iter().enumerate() {
+        if let (Some(y), Some(v)) = (y_in.get_mut(r), sol.get(me + a)) {
+            *y = v.max(0.0);
+        }
+    }
+    Ok(Multipliers {
+        dynamics: sol.get(..me).map(<[f64]>::to_vec).unwrap_or_default(),
+        constraints: y_in,
+    })
+}
+
+/// Solves a clarabel QP and returns its primal solution, or why not.
+pub(crate) fn solve_qp(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<Vec<f64>, String> {
+    solve_qp_full(p, q, a, b, cones).map(|(x, _)| x)
+}
+
+/// Solves a clarabel QP: primal solution and the constraint duals `z`.
+pub(crate) fn solve_qp_full(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(200)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings).map_err(|e| e.to_string())?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Ok((solver.solution.x.clone(), solver.solution.z.clone()))
+        }
+        other => Err(format!("clarabel: {other:?}")),
+    }
+}
+
+fn stationarity(
+    nlp: &Nlp,
+    d: &Derivatives,
+    values: &Values,
+    y: &Multipliers,
+    active: &[usize],
+) -> Stationarity {
+    let n = nlp.variables();
+    let r = nlp.lagrangian_gradient(d, &y.dynamics, &y.constraints);
+    let mut eq_term = vec![0.0; n];
+    add_transpose_product(&mut eq_term, &d.dynamics_jacobian, &y.dynamics);
+    let mut in_term = vec![0.0; n];
+    add_transpose_product(&mut in_term, &d.constraint_jacobian, &y.constraints);
+    let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (worst, residual) = r.iter().enumerate().fold((0, 0.0f64), |(wi, wv), (i, v)| {
+        if v.abs() > wv {
+            (i, v.abs())
+        } else {
+            (wi, wv)
+        }
+    });
+    let scale = amax(&d.gradient).max(amax(&eq_term)).max(amax(&in_term));
+    let largest = active
+        .iter()
+        .filter_map(|&i| y.constraints.get(i))
+        .fold(0.0f64, |m, v| m.max(*v));
+    let smallest = active
+        .iter()
+        .filter_map(|&i| y.constraints.get(i))
+        .fold(f64::INFINITY, |m, v| m.min(*v));
+    let strong = active
+        .iter()
+        .filter(|&&i| {
+            y.constraints
+                .get(i)
+                .is_some_and(|v| *v > strong_threshold(largest))
+        })
+        .count();
+    let complementarity = active
+        .iter()
+        .filter_map(|&i| Some(y.constraints.get(i)? * values.constraints.get(i)?.abs()))
+        .fold(0.0f64, f64::max);
+    Stationarity {
+        residual,
+        relative: if scale > 0.0 {
+            residual / scale
+        } else {
+            residual
+        },
+        worst_variable: variable_name(nlp, worst),
+        active: active.len(),
+        strongly_active: strong,
+        largest_multiplier: largest,
+        smallest_multiplier: if active.is_empty() { 0.0 } else { smallest },
+        complementarity,
+    }
+}
+
+fn strong_threshold(largest: f64) -> f64 {
+    1e-6 * largest.max(1e-12)
+}
+
+/// `u2 at t = 51.30 s` for a variable index.
+pub fn variable_name(nlp: &Nlp, i: usize) -> String {
+    let knot = (i + NX) / NXU;
+    let local = (i + NX) % NXU;
+    let name = if local < NX {
+        state::NAMES.get(local).copied().unwrap_or("?")
+    } else {
+        input::NAMES.get(local - NX).copied().unwrap_or("?")
+    };
+    format!("{name} at t = {:.2} s", nlp.problem.time(knot))
+}
+
+fn second_order(
+    nlp: &Nlp,
+    t: &Trajectory,
+    d: &Derivatives,
+    y: &Multipliers,
+    largest: f64,
+    options: &CertifyOptions,
+) -> SecondOrder {
+    let n = nlp.variables();
+    let me = nlp.equalities();
+    let strong: Vec<usize> = y
+        .constraints
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v > strong_threshold(largest))
+        .map(|(i, _)| i)
+        .collect();
+    let m = me + strong.len();
+    let expected = Inertia {
+        positive: n,
+        negative: m,
+        zero: 0,
+    };
+    let blocks = nlp.hessian_blocks(t, &y.dynamics, &y.constraints);
+    let mut upper: Vec<Entry> = Vec::new();
+    for (k, h) in blocks.iter().enumerate() {
+        for r in 0..NXU {
+            for c in r..NXU {
+                if let (Some(gr), Some(gc)) = (nlp.column(k, r), nlp.column(k, c)) {
+                    if h[(r, c)] != 0.0 || gr == gc {
+                        upper.push((gr, gc, h[(r, c)]));
+                    }
+                }
+            }
+        }
+    }
+    for &(r, c, v) in &d.dynamics_jacobian {
+        upper.push((c, n + r, v));
+    }
+    let mut slot = vec![usize::MAX; nlp.rows.len()];
+    for (a, &r) in strong.iter().enumerate() {
+        if let Some(s) = slot.get_mut(r) {
+            *s = a;
+        }
+    }
+    for &(r, c, v) in &d.constraint_jacobian {
+        if let Some(&a) = slot.get(r).filter(|a| **a != usize::MAX) {
+            upper.push((c, n + me + a, v));
+        }
+    }
+    for i in n..n + m {
+        upper.push((i, i, 0.0));
+    }
+    // A pass is a proof at any delta (on the null space of A the Schur
+    // complement is H itself); a failure may be delta's, so smaller ones
+    // are tried while the factorisation stays accurate.
+    let mut last = Err("no regularisation tried".to_string());
+    let mut used = 0.0;
+    for &delta in &options.kkt_regularisation {
+        for e in upper.iter_mut().filter(|e| e.0 >= n && e.0 == e.1) {
+            e.2 = -delta;
+        }
+        used = delta;
+        last = inertia(n + m, &upper, ZERO_PIVOT);
+        match &last {
+            Ok(i) if *i == expected => break,
+            Err(_) => break,
+            Ok(_) => {}
+        }
+    }
+    match last {
+        Ok(i) => SecondOrder {
+            inertia: Some(i),
+            expected,
+            passed: i == expected,
+            delta: used,
+            detail: None,
+        },
+        Err(why) => SecondOrder {
+            inertia: None,
+            expected,
+            passed: false,
+            delta: used,
+            detail: Some(why),
+        },
+    }
+}
+
+/// Inertia of the symmetric `dim x dim` matrix whose upper triangle is
+/// `upper` (entries `(row, column, value)` with `row <= column`, no
+/// duplicates), from the signs of `D` in a sparse `LDL^T` factorisation
+/// (faer, simplicial, AMD ordering, no pivoting; Sylvester's law of
+/// inertia) of the symmetrically equilibrated matrix (entries at most 1 in
+/// magnitude). Pivots with `|d| <= zero_pivot` count as zero.
+///
+/// Without pivoting the factorisation may break down or lose accuracy on an
+/// indefinite matrix, so the factors are checked by solving `M x = M 1`:
+/// a normwise backward error above [`BACKWARD_ERROR_LIMIT`] is an error,
+/// never an inertia.
+pub fn inertia(dim: usize, upper: &[Entry], zero_pivot: f64) -> Result<Inertia, String> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::sparse::linalg::cholesky::{
+        factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+    };
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::sparse::{SparseColMat, Triplet};
+    use faer::{Conj, Mat, Par, Side};
+    if upper
+        .iter()
+        .any(|&(r, c, v)| r > c || c >= dim || !v.is_finite())
+    {
+        return Err("matrix entries out of the upper triangle or not finite".to_string());
+    }
+    // Symmetric equilibration S M S (Ruiz): the same inertia (Sylvester), a
+    // factorisation without pivoting far better behaved.
+    let mut scale = vec![1.0f64; dim];
+    for _ in 0..RUIZ_PASSES {
+        let mut row_max = vec![0.0f64; dim];
+        for &(r, c, v) in upper {
+            let a = (v * scale[r] * scale[c]).abs();
+            row_max[r] = row_max[r].max(a);
+            row_max[c] = row_max[c].max(a);
+        }
+        for (s, m) in scale.iter_mut().zip(&row_max) {
+            if *m > 0.0 {
+                *s /= m.sqrt();
+            }
+        }
+    }
+    let upper: Vec<Entry> = upper
+        .iter()
+        .map(|&(r, c, v)| (r, c, v * scale[r] * scale[c]))
+        .collect();
+    let upper = &upper[..];
+    let triplets: Vec<Triplet<usize, usize, f64>> = upper
+        .iter()
+        .map(|&(r, c, v)| Triplet::new(r, c, v))
+        .collect();
+    let a = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
+        .map_err(|e| format!("{e:?}"))?;
+    let symbolic = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Upper,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| format!("{e:?}"))?;
+    let mut values = vec![0.0f64; symbolic.len_val()];
+    let par = Par::Seq;
+    let mut buf = MemBuffer::new(
+        symbolic
+            .factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(1, par)),
+    );
+    let ldlt = symbolic
+        .factorize_numeric_ldlt(
+            &mut values,
+            a.as_ref(),
+            Side::Upper,
+            Default::default(),
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .map_err(|e| format!("LDL^T without pivoting broke down: {e:?}"))?;
+    // backward check: M x = M 1
+    let ones = vec![1.0; dim];
+    let b = symmetric_product(dim, upper, &ones);
+    let mut x = Mat::<f64>::from_fn(dim, 1, |i, _| b.get(i).copied().unwrap_or(0.0));
+    ldlt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut buf));
+    let xv: Vec<f64> = (0..dim).map(|i| x[(i, 0)]).collect();
+    let mx = symmetric_product(dim, upper, &xv);
+    // normwise backward error |M x - b| / (|M| |x| + |b|) (infinity norms)
+    let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let row_sums = symmetric_product(
+        dim,
+        &upper
+            .iter()
+            .map(|&(r, c, v)| (r, c, v.abs()))
+            .collect::<Vec<_>>(),
+        &ones,
+    );
+    let r: Vec<f64> = mx.iter().zip(&b).map(|(p, q)| p - q).collect();
+    let backward = amax(&r) / (amax(&row_sums) * amax(&xv) + amax(&b)).max(f64::MIN_POSITIVE);
+    let accurate = backward <= BACKWARD_ERROR_LIMIT; // false for NaN
+    if !accurate {
+        return Err(format!(
+            "LDL^T without pivoting is unstable here (backward error {backward:.1e})"
+        ));
+    }
+    let SymbolicCholeskyRaw::Simplicial(s) = symbolic.raw() else {
+        return Err("faer chose a supernodal factorisation".to_string());
+    };
+    let col_ptr = s.col_ptr();
+    let row_idx = s.row_idx();
+    let mut inertia = Inertia {
+        positive: 0,
+        negative: 0,
+        zero: 0,
+    };
+    for j in 0..dim {
+        // the simplicial factor stores D on the diagonal, first in each column
+        let first = col_ptr.get(j).copied().unwrap_or(usize::MAX);
+        if row_idx.get(first) != Some(&j) {
+            return Err(format!(
+                "column {j} of the factor does not start at its diagonal"
+            ));
+        }
+        let d = values.get(first).copied().unwrap_or(f64::NAN);
+        if !d.is_finite() {
+            return Err("non-finite pivot".to_string());
+        }
+        if d.abs() <= zero_pivot {
+            inertia.zero += 1;
+        } else if d > 0.0 {
+            inertia.positive += 1;
+        } else {
+            inertia.negative += 1;
+        }
+    }
+    Ok(inertia)
+}
+
+/// Pivots of the equilibrated KKT matrix at or below this count as zero.
+pub const ZERO_PIVOT: f64 = 1e-14;
+
+/// Passes of the symmetric equilibration before the factorisation.
+const RUIZ_PASSES: usize = 10;
+
+/// Largest normwise backward error of a solve with the `LDL^T` factors
+/// accepted as evidence that the factorisation (and so its inertia) is sound.
+pub const BACKWARD_ERROR_LIMIT: f64 = 1e-10;
+
+/// `M v` for the symmetric `M` given by its upper triangle.
+fn symmetric_product(dim: usize, upper: &[Entry], v: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; dim];
+    for &(r, c, a) in upper {
+        let (Some(&vr), Some(&vc)) = (v.get(r), v.get(c)) else {
+            continue;
+        };
+        if let Some(o) = out.get_mut(r) {
+            *o += a * vc;
+        }
+        if r != c {
+            if let Some(o) = out.get_mut(c) {
+                *o += a * vr;
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,323 @@
+//! SQP polish of a trajectory on the hard-constrained NLP ([`crate::nlp`]):
+//! PRONTO's answer is the optimum of the barrier-relaxed problem, interior
+//! by construction; a few SQP steps from it make the active constraints
+//! exactly active and reach the hard-constrained optimum.
+//!
+//! Each step solves the sparse QP of the linearised dynamics and
+//! constraints with the exact Lagrangian Hessian (block diagonal by knot;
+//! each block's eigenvalues floored so the QP is convex) by clarabel, and
+//! takes an Armijo step on the l1 merit `J + mu (|h|_1 + |c^+|_1)`.
+
+use crate::certify::{fit_multipliers, solve_qp_full};
+use crate::nlp::{Nlp, Trajectory, Values};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::SupportedConeT;
+use rdv_core::model::NXU;
+use rdv_core::problem::Problem;
+use rdv_core::solution::rendezvous;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Settings of the polish.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PolishOptions {
+    /// Most SQP iterations.
+    pub max_iterations: usize,
+    /// Converged when the QP step's largest component is below this.
+    pub step_tolerance: f64,
+    /// Converged when the step's predicted cost change is below this
+    /// (relative) on a point feasible to `feasibility_tolerance`.
+    pub cost_tolerance: f64,
+    /// Largest dynamics gap or scaled violation for that test.
+    pub feasibility_tolerance: f64,
+    /// Smallest eigenvalue a Hessian block keeps (the QP must be convex).
+    pub hessian_floor: f64,
+    /// Constraints within this (scaled) of their bound get a multiplier in
+    /// the first iteration's least-squares estimate.
+    pub initial_active_tolerance: f64,
+}
+
+impl Default for PolishOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 20,
+            step_tolerance: 1e-8,
+            cost_tolerance: 1e-13,
+            feasibility_tolerance: 1e-9,
+            hessian_floor: 1e-8,
+            initial_active_tolerance: 1e-2,
+        }
+    }
+}
+
+/// How the polish ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PolishStatus {
+    /// The SQP step (or its predicted cost change) fell below the tolerance.
+    Converged,
+    /// The iteration budget ran out.
+    MaxIterations,
+    /// A QP could not be solved (for example, the linearised constraints are
+    /// infeasible when the start violates a constraint it cannot leave).
+    QpFailed(String),
+    /// No step length decreased the merit.
+    LineSearchFailed,
+}
+
+/// One SQP iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PolishIteration {
+    /// SPEC 6 cost before the step.
+    pub cost: f64,
+    /// Largest dynamics gap or scaled constraint violation before the step.
+    pub infeasibility: f64,
+    /// Largest component of the QP step.
+    pub step: f64,
+    /// Step length taken.
+    pub step_length: f64,
+    /// Seconds in the QP.
+    pub qp_time_s: f64,
+}
+
+/// What the polish did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PolishReport {
+    /// How it ended.
+    pub status: PolishStatus,
+    /// The iterations.
+    pub iterations: Vec<PolishIteration>,
+    /// Cost of the start and of the result.
+    pub cost_before: f64,
+    /// Cost of the result.
+    pub cost_after: f64,
+    /// Relative cost change `(after - before) / before`.
+    pub cost_change: f64,
+    /// Rendezvous time of the start and of the result \[s after t_m\].
+    pub rendezvous_before_s: Option<f64>,
+    /// Rendezvous time of the result.
+    pub rendezvous_after_s: Option<f64>,
+    /// Seconds the polish took.
+    pub time_s: f64,
+}
+
+/// Polishes `start` by SQP; returns the result (the start itself if no step was taken).
+pub fn polish(
+    problem: &Problem,
+    start: &Trajectory,
+    options: &PolishOptions,
+) -> (Trajectory, PolishReport) {
+    let clock = Instant::now();
+    let nlp = Nlp::new(problem);
+    let mut w = nlp.pack(start);
+    let mut t = start.clone();
+    let mut values = nlp.values(&t);
+    let cost_before = values.cost;
+    let d0 = nlp.derivatives(&t);
+    let loose: Vec<usize> = values
+        .constraints
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c >= -options.initial_active_tolerance)
+        .map(|(i, _)| i)
+        .collect();
+    let (mut y_eq, mut y_in) = match fit_multipliers(&nlp, &d0, &loose) {
+        Ok(y) => (y.dynamics, y.constraints),
+        Err(_) => (vec![0.0; nlp.equalities()], vec![0.0; nlp.rows.len()]),
+    };
+    let mut mu = 0.0f64;
+    let mut iterations = Vec::new();
+    let mut status = PolishStatus::MaxIterations;
+    for _ in 0..options.max_iterations {
+        let d = nlp.derivatives(&t);
+        let qp_clock = Instant::now();
+        let qp = build_qp(&nlp, &t, &values, &d, &y_eq, &y_in, options.hessian_floor);
+        let (p, z) = match solve_qp_full(&qp.p, &d.gradient, &qp.a, &qp.b, &qp.cones) {
+            Ok(s) => s,
+            Err(why) => {
+                status = PolishStatus::QpFailed(why);
+                break;
+            }
+        };
+        let qp_time_s = qp_clock.elapsed().as_secs_f64();
+        let me = nlp.equalities();
+        let z_eq = z.get(..me).map(<[f64]>::to_vec).unwrap_or_default();
+        let z_in = z.get(me..).map(<[f64]>::to_vec).unwrap_or_default();
+        let step = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let infeasibility = infeasibility(&values);
+        let predicted = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>();
+        // a step too small to matter, or one that can no longer change the
+        // cost beyond round-off on a feasible point
+        let negligible = predicted.abs() <= options.cost_tolerance * (1.0 + values.cost.abs())
+            && infeasibility <= options.feasibility_tolerance;
+        if step <= options.step_tolerance || negligible {
+            iterations.push(PolishIteration {
+                cost: values.cost,
+                infeasibility,
+                step,
+                step_length: 0.0,
+                qp_time_s,
+            });
+            status = PolishStatus::Converged;
+            break;
+        }
+        let ymax = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        mu = mu.max(2.0 * ymax + 1e-6);
+        let merit0 = merit(&values, mu);
+        let slope = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>()
+            - mu * violation_sum(&values);
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..40 {
+            let trial: Vec<f64> = w.iter().zip(&p).map(|(a, s)| a + alpha * s).collect();
+            let tt = nlp.unpack(&trial);
+            let tv = nlp.values(&tt);
+            // the allowance of a few ulps of the merit lets round-off-sized steps pass
+            let allowance = 1e-14 * merit0.abs();
+            if merit(&tv, mu) <= merit0 + 1e-4 * alpha * slope.min(0.0) + allowance {
+                accepted = Some((trial, tt, tv));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        iterations.push(PolishIteration {
+            cost: values.cost,
+            infeasibility,
+            step,
+            step_length: if accepted.is_some() { alpha } else { 0.0 },
+            qp_time_s,
+        });
+        let Some((nw, nt, nv)) = accepted else {
+            status = PolishStatus::LineSearchFailed;
+            break;
+        };
+        w = nw;
+        t = nt;
+        values = nv;
+        for (y, z) in y_eq.iter_mut().zip(&z_eq) {
+            *y += alpha * (z - *y);
+        }
+        for (y, z) in y_in.iter_mut().zip(&z_in) {
+            *y += alpha * (z - *y);
+        }
+    }
+    let report = PolishReport {
+        status,
+        iterations,
+        cost_before,
+        cost_after: values.cost,
+        cost_change: (values.cost - cost_before) / cost_before.abs().max(f64::MIN_POSITIVE),
+        rendezvous_before_s: rendezvous_time(problem, start),
+        rendezvous_after_s: rendezvous_time(problem, &t),
+        time_s: clock.elapsed().as_secs_f64(),
+    };
+    (t, report)
+}
+
+/// Rendezvous time (SPEC 7) of a trajectory \[s after t_m\].
+pub fn rendezvous_time(problem: &Problem, t: &Trajectory) -> Option<f64> {
+    rendezvous(problem, &t.knots()).map(|r| r.time)
+}
+
+fn violation_sum(v: &Values) -> f64 {
+    v.dynamics.iter().map(|h| h.abs()).sum::<f64>()
+        + v.constraints.iter().map(|c| c.max(0.0)).sum::<f64>()
+}
+
+fn merit(v: &Values, mu: f64) -> f64 {
+    let m = v.cost + mu * violation_sum(v);
+    if m.is_finite() {
+        m
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Largest dynamics gap or scaled constraint violation.
+pub fn infeasibility(v: &Values) -> f64 {
+    v.dynamics
+        .iter()
+        .map(|h| h.abs())
+        .chain(v.constraints.iter().map(|c| c.max(0.0)))
+        .fold(0.0, f64::max)
+}
+
+struct Qp {
+    p: CscMatrix<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+fn build_qp(
+    nlp: &Nlp,
+    t: &Trajectory,
+    values: &Values,
+    d: &crate::nlp::Derivatives,
+    y_eq: &[f64],
+    y_in: &[f64],
+    floor: f64,
+) -> Qp {
+    let n = nlp.variables();
+    let me = nlp.equalities();
+    let mi = nlp.rows.len();
+    let (mut pr, mut pc, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, h) in nlp.hessian_blocks(t, y_eq, y_in).iter().enumerate() {
+        let idx: Vec<(usize, usize)> = (0..NXU)
+            .filter_map(|i| nlp.column(k, i).map(|c| (i, c)))
+            .collect();
+        let m = nalgebra::DMatrix::from_fn(idx.len(), idx.len(), |r, c| {
+            let (a, b) = (idx[r].0, idx[c].0);
+            0.5 * (h[(a, b)] + h[(b, a)])
+        });
+        let convex = convexify(m, floor);
+        for (r, &(_, gr)) in idx.iter().enumerate() {
+            for (c, &(_, gc)) in idx.iter().enumerate().skip(r) {
+                let v = convex[(r, c)];
+                if v != 0.0 {
+                    pr.push(gr);
+                    pc.push(gc);
+                    pv.push(v);
+                }
+            }
+        }
+    }
+    let p = CscMatrix::new_from_triplets(n, n, pr, pc, pv);
+    let (mut ar, mut ac, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    for &(r, c, v) in &d.dynamics_jacobian {
+        ar.push(r);
+        ac.push(c);
+        av.push(v);
+    }
+    for &(r, c, v) in &d.constraint_jacobian {
+        ar.push(me + r);
+        ac.push(c);
+        av.push(v);
+    }
+    let a = CscMatrix::new_from_triplets(me + mi, n, ar, ac, av);
+    let b = values
+        .dynamics
+        .iter()
+        .chain(&values.constraints)
+        .map(|v| -v)
+        .collect();
+    Qp {
+        p,
+        a,
+        b,
+        cones: vec![
+            SupportedConeT::ZeroConeT(me),
+            SupportedConeT::NonnegativeConeT(mi),
+        ],
+    }
+}
+
+/// The symmetric matrix `m` with its eigenvalues floored at `floor`.
+fn convexify(m: nalgebra::DMatrix<f64>, floor: f64) -> nalgebra::DMatrix<f64> {
+    let eig = m.clone().symmetric_eigen();
+    if eig.eigenvalues.iter().all(|l| *l >= floor) {
+        return m;
+    }
+    let l = eig.eigenvalues.map(|l| l.max(floor));
+    &eig.eigenvectors * nalgebra::DMatrix::from_diagonal(&l) * eig.eigenvectors.transpose()
+}
