@@ -429,3 +429,109 @@ fn budget_exhausted_exits_3_with_output() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("iteration_limit"));
     assert!(dir.path().join("straight_k0.50.mcap").exists());
 }
+
+fn json_after_text(stdout: &str) -> serde_json::Value {
+    serde_json::from_str(&stdout[stdout.find('{').unwrap()..]).unwrap()
+}
+
+#[test]
+fn solve_polish_certifies_and_logs_the_certificate() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("p.mcap");
+    let out = rdv()
+        .args([
+            "solve",
+            "--kaggr",
+            "0.5",
+            "--polish",
+            "--quiet",
+            "--summary-json",
+            "-",
+        ])
+        .arg("--out")
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cert = &summary["certificate"];
+    assert_eq!(cert["verdict"], "certified_local_optimum", "{cert}");
+    assert!(cert["stationarity"]["relative"].as_f64().unwrap() < 1e-6);
+    assert_eq!(cert["second_order"]["passed"], true);
+    let polish = &summary["polish"];
+    assert_eq!(polish["status"], "converged");
+    let (before, after) = (
+        summary["pronto_cost"].as_f64().unwrap(),
+        summary["cost"].as_f64().unwrap(),
+    );
+    assert_eq!(after, polish["cost_after"].as_f64().unwrap());
+    assert!(
+        after <= before && after >= 0.995 * before,
+        "{before} -> {after}"
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("certificate     certified local optimum"),
+        "{stderr}"
+    );
+    // the log holds the polished trajectory and the certificate; certifying it agrees
+    let insp = rdv().args(["inspect"]).arg(&log).output().unwrap();
+    assert!(String::from_utf8_lossy(&insp.stdout).contains("certified_local_optimum"));
+    let again = rdv()
+        .arg("certify")
+        .arg(&log)
+        .args(["--json", "-"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        again.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&again.stdout)
+    );
+    let c2 = json_after_text(&String::from_utf8_lossy(&again.stdout));
+    assert_eq!(c2["certificate"]["cost"], cert["cost"]);
+    assert_eq!(c2["certificate"]["verdict"], "certified_local_optimum");
+}
+
+#[test]
+fn certify_unpolished_is_not_certified_and_turn90_is_infeasible() {
+    let out = rdv().args(["certify", "--kaggr", "0.5"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("feasible but not certified") && text.contains("not stationary"),
+        "{text}"
+    );
+    let out = rdv()
+        .args(["certify", "--kaggr", "1", "--scenario"])
+        .arg(scenarios().join("turn90.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("certificate     infeasible")
+            && text.contains("airspeed_max violated by")
+            && text.contains("at t = 0.10 s"),
+        "{text}"
+    );
+}
+
+#[test]
+fn certify_rejects_what_is_not_an_rdv_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("x.mcap");
+    std::fs::write(&f, b"not mcap").unwrap();
+    let out = rdv().arg("certify").arg(&f).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a valid rdv MCAP log"));
+    let out = rdv().args(["certify", "--kaggr", "2"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--kaggr"));
+}

@@ -165,3 +165,28 @@ def test_stubs_pass_mypy_strict(tmp_path):
     )
     stdout, stderr, status = mypy.run(["--strict", str(example)])
     assert status == 0, stdout + stderr
+
+
+def test_polish_and_certify(solved, tmp_path):
+    # the PRONTO solution is interior: feasible, not the hard-constrained optimum
+    raw = rdv.certify(solved)
+    assert raw["verdict"] == "feasible_not_certified"
+    assert any(r.startswith("not stationary") for r in raw["reasons"])
+    polished = rdv.solve(rdv.Scenario.default(), kaggr=0.5, polish=True)
+    assert polished.polish is not None and polished.polish["status"] == "converged"
+    assert polished.cost <= solved.cost and polished.cost >= 0.995 * solved.cost
+    cert = polished.certificate
+    assert cert is not None and cert["verdict"] == "certified_local_optimum", cert["reasons"]
+    assert cert["stationarity"]["relative"] < 1e-6
+    assert cert["second_order"]["passed"]
+    # the same certificate from the log the polished solution writes, and as the CLI gives it
+    log = tmp_path / "polished.mcap"
+    polished.to_mcap(log)
+    again = rdv.certify(log)
+    assert again["verdict"] == "certified_local_optimum"
+    assert again["cost"] == pytest.approx(cert["cost"], rel=1e-12)
+    out = subprocess.run([RDV, "certify", str(log), "--json", "-"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    cli = json.loads(out.stdout[out.stdout.index("{"):])["certificate"]
+    assert cli["verdict"] == "certified_local_optimum"
+    assert cli["stationarity"]["residual"] == pytest.approx(again["stationarity"]["residual"], rel=1e-9, abs=1e-15)

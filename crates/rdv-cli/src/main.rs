@@ -1,14 +1,17 @@
 //! The `rdv` command line (see README.md).
 //!
-//! Exit codes: 0 converged; 3 finished without convergence (output still
-//! written); 2 bad input; 1 internal error.
+//! Exit codes: 0 converged (`certify`: certified local optimum); 3 finished
+//! without convergence (output still written; `certify`: feasible but not
+//! certified); 4 (`certify`) infeasible; 2 bad input; 1 internal error.
 
 use clap::{Parser, Subcommand};
+use rdv_cli::certify::{CertifyOptions, Verdict};
 use rdv_cli::error::Error;
 use rdv_cli::log::{read_mcap, write_atomic, write_mcap};
-use rdv_cli::run::{format_k, solve_scenario, Overrides, Solution};
+use rdv_cli::polish::PolishOptions;
+use rdv_cli::run::{format_k, logged_trajectory, solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::{ScenarioFile, STRAIGHT_TOML, TURN90_TOML};
-use rdv_cli::summary::{converged, human_summary, summary_json};
+use rdv_cli::summary::{certificate_text, converged, human_summary, polish_text, summary_json};
 use rdv_core::pronto::IterationRecord;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -53,6 +56,40 @@ enum Command {
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Polish the solution by SQP on the hard-constrained problem (clarabel)
+        /// and certify the result; the log and summary hold the polished trajectory.
+        #[arg(long)]
+        polish: bool,
+        /// Certify the solution (KKT and second-order check); implied by --polish.
+        #[arg(long)]
+        certify: bool,
+    },
+    /// Certify a trajectory for the hard-constrained problem: feasibility, KKT
+    /// conditions with fitted multipliers, second-order check (KKT inertia).
+    Certify {
+        /// An MCAP log written by rdv (its scenario, k_aggr and dt are used);
+        /// without it, the scenario is solved first.
+        file: Option<PathBuf>,
+        /// Scenario file (TOML) to solve when no log is given; default: the built-in straight-line scenario.
+        #[arg(long, conflicts_with = "file")]
+        scenario: Option<PathBuf>,
+        /// Aggressiveness index in [0, 1] when no log is given.
+        #[arg(
+            long,
+            default_value_t = 0.5,
+            allow_negative_numbers = true,
+            conflicts_with = "file"
+        )]
+        kaggr: f64,
+        /// Time step \[s\] when no log is given.
+        #[arg(long, allow_negative_numbers = true, conflicts_with = "file")]
+        dt: Option<f64>,
+        /// Polish by SQP first and certify the polished trajectory.
+        #[arg(long)]
+        polish: bool,
+        /// Write the certificate JSON to FILE, or to standard output with `-`.
+        #[arg(long)]
+        json: Option<String>,
     },
     /// Solve for several aggressiveness indices and print the paper's comparison table.
     Sweep {
@@ -200,6 +237,8 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             max_iter,
             max_time,
             quiet,
+            polish,
+            certify,
         } => {
             check_kaggr(kaggr)?;
             let (file, text) = load(&scenario)?;
@@ -227,7 +266,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 max_iterations: max_iter,
                 max_time,
             };
-            let sol = solve_one(&file, &text, kaggr, &overrides, quiet)?;
+            let mut sol = solve_one(&file, &text, kaggr, &overrides, quiet)?;
+            if polish {
+                sol.polish(&PolishOptions::default());
+            }
+            if polish || certify {
+                sol.certify(&CertifyOptions::default());
+            }
             write_mcap(&sol, &out)?;
             let summary = summary_json(&sol, true);
             let pretty = serde_json::to_string_pretty(&summary)
@@ -346,6 +391,70 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::from(3)
+            })
+        }
+        Command::Certify {
+            file,
+            scenario,
+            kaggr,
+            dt,
+            polish,
+            json,
+        } => {
+            let json_file = json.as_deref().filter(|p| *p != "-").map(PathBuf::from);
+            if let Some(p) = &json_file {
+                check_writable(p)?;
+            }
+            let (problem, trajectory, pronto) = match &file {
+                Some(path) => {
+                    let log = read_mcap(path)?;
+                    let (problem, trajectory) = logged_trajectory(path, &log)?;
+                    (problem, trajectory, None)
+                }
+                None => {
+                    check_kaggr(kaggr)?;
+                    let (f, text) = load(&scenario)?;
+                    let overrides = Overrides {
+                        dt,
+                        ..Overrides::default()
+                    };
+                    let sol = solve_one(&f, &text, kaggr, &overrides, true)?;
+                    let t = sol.trajectory();
+                    (sol.problem, t, Some(sol.outcome))
+                }
+            };
+            if let Some(o) = pronto {
+                println!(
+                    "solved          {} in {} iterations, cost {:.9}",
+                    o.status.name(),
+                    o.iterations,
+                    o.cost
+                );
+            }
+            let mut out = serde_json::Map::new();
+            let trajectory = if polish {
+                let (t, report) =
+                    rdv_cli::polish::polish(&problem, &trajectory, &PolishOptions::default());
+                print!("{}", polish_text(&report));
+                out.insert("polish".into(), serde_json::json!(report));
+                t
+            } else {
+                trajectory
+            };
+            let cert = rdv_cli::certify::certify(&problem, &trajectory, &CertifyOptions::default());
+            print!("{}", certificate_text(&cert));
+            out.insert("certificate".into(), serde_json::json!(cert));
+            let pretty = serde_json::to_string_pretty(&serde_json::Value::Object(out))
+                .map_err(|e| Error::Internal(e.to_string()))?;
+            match (json.as_deref(), &json_file) {
+                (Some("-"), _) => println!("{pretty}"),
+                (_, Some(p)) => write_atomic(p, pretty.as_bytes())?,
+                _ => {}
+            }
+            Ok(match cert.verdict {
+                Verdict::CertifiedLocalOptimum => ExitCode::SUCCESS,
+                Verdict::FeasibleNotCertified => ExitCode::from(3),
+                Verdict::Infeasible => ExitCode::from(4),
             })
         }
         Command::Inspect { file } => {

@@ -1,7 +1,11 @@
 //! Solving a scenario file for one `k_aggr`: the owned [`Solution`] that the
 //! summary, the MCAP logger, the CLI and the Python module all use.
 
+use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::error::Error;
+use crate::log::LogContents;
+use crate::nlp::Trajectory;
+use crate::polish::{polish, PolishOptions, PolishReport};
 use crate::scenario_file::ScenarioFile;
 use rdv_core::constraints::{physical_violation, quantities, CONSTRAINTS, NC};
 use rdv_core::model::{NU, NX};
@@ -10,6 +14,7 @@ use rdv_core::pronto::{
     solve, Environment, IterationRecord, Knot, Outcome, Settings, Status, Workspace,
 };
 use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
+use std::path::Path;
 use std::time::Instant;
 
 /// Most iterations kept in a solution's log.
@@ -57,6 +62,10 @@ pub struct Solution {
     pub dynamics_gap: f64,
     /// Wall-clock solve time \[s\].
     pub solve_time: f64,
+    /// The SQP polish, if run (the trajectory above is then the polished one).
+    pub polish: Option<PolishReport>,
+    /// The optimality certificate of the trajectory, if made.
+    pub certificate: Option<Certificate>,
 }
 
 /// The clock and progress sink handed to the core.
@@ -83,29 +92,7 @@ pub fn solve_scenario(
     overrides: &Overrides,
     progress: &mut dyn FnMut(&IterationRecord),
 ) -> Result<Solution, Error> {
-    let mut file = scenario.clone();
-    if let Some(dt) = overrides.dt {
-        file.grid.dt_s = dt;
-    }
-    if let Some(n) = overrides.max_iterations {
-        file.solver.max_iterations = n;
-    }
-    if let Some(t) = overrides.max_time {
-        file.solver.max_time_s = Some(t);
-    }
-    let (core, settings) = file.to_core().map_err(|e| match e {
-        Error::Input {
-            field,
-            value,
-            allowed,
-        } if field == "grid.dt_s" && overrides.dt.is_some() => Error::Input {
-            field: "--dt".to_string(),
-            value,
-            allowed,
-        },
-        other => other,
-    })?;
-    let problem = Problem::new(&core, k_aggr).map_err(Error::from_core)?;
+    let (file, problem, settings) = build_problem(scenario, k_aggr, overrides)?;
     let mut knots = vec![Knot::default(); problem.knots()];
     // the log keeps at most this many iterations (the solve itself is not limited)
     let mut log = vec![IterationRecord::default(); settings.max_iterations.min(MAX_LOGGED) + 1];
@@ -120,9 +107,7 @@ pub fn solve_scenario(
         return Err(Error::Internal(why.to_string()));
     }
     let kn = ws.knots();
-    let report = ConstraintReport::new(&problem, kn);
-    let rendezvous = rendezvous(&problem, kn);
-    let dynamics_gap = dynamics_gap(&problem, kn);
+    let (report, rendezvous, dynamics_gap) = assess(&problem, kn);
     let n = kn.len();
     let t = (0..n).map(|k| problem.time(k)).collect();
     let x = kn.iter().map(|k| k.x.into()).collect();
@@ -155,7 +140,79 @@ pub fn solve_scenario(
         rendezvous,
         dynamics_gap,
         solve_time,
+        polish: None,
+        certificate: None,
     })
+}
+
+/// The scenario with `overrides` applied, its problem at `k_aggr`, and the solver settings.
+pub fn build_problem(
+    scenario: &ScenarioFile,
+    k_aggr: f64,
+    overrides: &Overrides,
+) -> Result<(ScenarioFile, Problem, Settings), Error> {
+    let mut file = scenario.clone();
+    if let Some(dt) = overrides.dt {
+        file.grid.dt_s = dt;
+    }
+    if let Some(n) = overrides.max_iterations {
+        file.solver.max_iterations = n;
+    }
+    if let Some(t) = overrides.max_time {
+        file.solver.max_time_s = Some(t);
+    }
+    let (core, settings) = file.to_core().map_err(|e| match e {
+        Error::Input {
+            field,
+            value,
+            allowed,
+        } if field == "grid.dt_s" && overrides.dt.is_some() => Error::Input {
+            field: "--dt".to_string(),
+            value,
+            allowed,
+        },
+        other => other,
+    })?;
+    let problem = Problem::new(&core, k_aggr).map_err(Error::from_core)?;
+    Ok((file, problem, settings))
+}
+
+/// The problem a log (read from `path`) was solved for, rebuilt from its
+/// attached scenario, `kaggr` and `dt`, and the trajectory it holds.
+pub fn logged_trajectory(path: &Path, log: &LogContents) -> Result<(Problem, Trajectory), Error> {
+    let bad = |m: String| Error::Usage(format!("{}: {m}", path.display()));
+    let k = log
+        .summary
+        .get("kaggr")
+        .and_then(serde_json::Value::as_f64)
+        .ok_or_else(|| bad("the log's summary has no kaggr".into()))?;
+    let dt = log.summary.get("dt_s").and_then(serde_json::Value::as_f64);
+    let file = ScenarioFile::parse(
+        &log.scenario_text,
+        &format!("{} (attachment)", path.display()),
+    )?;
+    let overrides = Overrides {
+        dt,
+        ..Overrides::default()
+    };
+    let (_, problem, _) = build_problem(&file, k, &overrides)?;
+    if log.x.len() != problem.knots() || log.u.len() != problem.knots() {
+        return Err(bad(format!(
+            "the log has {} knots, its problem {}",
+            log.x.len(),
+            problem.knots()
+        )));
+    }
+    Ok((problem, Trajectory::from_arrays(&log.x, &log.u)))
+}
+
+/// Constraint report, rendezvous and dynamics gap of a trajectory.
+fn assess(problem: &Problem, knots: &[Knot]) -> (ConstraintReport, Option<Rendezvous>, f64) {
+    (
+        ConstraintReport::new(problem, knots),
+        rendezvous(problem, knots),
+        dynamics_gap(problem, knots),
+    )
 }
 
 /// Derived per-knot signals of a solution, for logs and plots.
@@ -186,6 +243,37 @@ pub struct KnotSignals {
 }
 
 impl Solution {
+    /// The trajectory as the NLP sees it.
+    pub fn trajectory(&self) -> Trajectory {
+        Trajectory::from_arrays(&self.x, &self.u)
+    }
+
+    /// SPEC 6 cost of the trajectory held (the polished one after [`Solution::polish`]).
+    pub fn cost(&self) -> f64 {
+        self.polish
+            .as_ref()
+            .map_or(self.outcome.cost, |p| p.cost_after)
+    }
+
+    /// Polishes the trajectory by SQP on the hard-constrained problem and
+    /// replaces it with the result (the solver outcome stays PRONTO's).
+    pub fn polish(&mut self, options: &PolishOptions) {
+        let (t, report) = polish(&self.problem, &self.trajectory(), options);
+        let (x, u) = t.to_arrays();
+        self.x = x;
+        self.u = u;
+        let knots = t.knots();
+        (self.report, self.rendezvous, self.dynamics_gap) = assess(&self.problem, &knots);
+        self.polish = Some(report);
+        self.certificate = None;
+    }
+
+    /// Certifies the trajectory held and keeps the certificate.
+    pub fn certify(&mut self, options: &CertifyOptions) -> &Certificate {
+        self.certificate
+            .insert(certify(&self.problem, &self.trajectory(), options))
+    }
+
     /// Derived signals at knot `k`.
     pub fn signals(&self, k: usize) -> KnotSignals {
         let p = &self.problem;

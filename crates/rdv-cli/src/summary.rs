@@ -1,6 +1,8 @@
 //! The run summary: a JSON object (documented in README.md) and the human
 //! text the CLI prints.
 
+use crate::certify::Certificate;
+use crate::polish::{PolishReport, PolishStatus};
 use crate::run::Solution;
 use rdv_core::constraints::CONSTRAINTS;
 use rdv_core::pronto::Status;
@@ -58,7 +60,7 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
         "iterations": o.iterations,
         "feasibility_iterations": o.feasibility_iterations,
         "stages": o.stages,
-        "cost": finite_or_null(o.cost),
+        "cost": finite_or_null(sol.cost()),
         "barrier": finite_or_null(o.barrier),
         "newton_decrement": finite_or_null(o.decrement),
         "rendezvous_time_s": sol.rendezvous.map(|r| r.time),
@@ -73,10 +75,35 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
         "workspace_bytes": sol.t.len() * rdv_core::pronto::Workspace::bytes_per_knot(),
         "horizon_s": sol.t.last().copied().unwrap_or(0.0),
     });
-    if include_timing {
-        if let Some(m) = v.as_object_mut() {
+    if let Some(m) = v.as_object_mut() {
+        if include_timing {
             m.insert("solve_time_s".to_string(), json!(sol.solve_time));
         }
+        if let Some(p) = &sol.polish {
+            m.insert("pronto_cost".to_string(), json!(finite_or_null(o.cost)));
+            m.insert("polish".to_string(), timed(json!(p), include_timing));
+        }
+        if let Some(c) = &sol.certificate {
+            m.insert("certificate".to_string(), timed(json!(c), include_timing));
+        }
+    }
+    v
+}
+
+/// `v` without its `time_s` fields when timing is excluded (byte-identical logs).
+fn timed(mut v: Value, include_timing: bool) -> Value {
+    fn strip(v: &mut Value) {
+        match v {
+            Value::Object(m) => {
+                m.retain(|k, _| !k.ends_with("time_s"));
+                m.values_mut().for_each(strip);
+            }
+            Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    if !include_timing {
+        strip(&mut v);
     }
     v
 }
@@ -172,6 +199,87 @@ pub fn human_summary(sol: &Solution) -> String {
     }
     if !any_violated {
         let _ = writeln!(s, "violated constraints: none");
+    }
+    if let Some(p) = &sol.polish {
+        s.push_str(&polish_text(p));
+    }
+    if let Some(c) = &sol.certificate {
+        s.push_str(&certificate_text(c));
+    }
+    s
+}
+
+/// The human text of a polish report.
+pub fn polish_text(p: &PolishReport) -> String {
+    let status = match &p.status {
+        PolishStatus::QpFailed(why) => format!("QP failed: {why}"),
+        other => format!("{other:?}").to_lowercase(),
+    };
+    let tr = |v: Option<f64>| {
+        v.map(|t| format!("{t:.3} s"))
+            .unwrap_or_else(|| "none".into())
+    };
+    format!(
+        "polish          {status}, {} SQP iterations, {:.2} s\n  cost          {:.9} -> {:.9} ({:+.4} %)\n  rendezvous    {} -> {}\n",
+        p.iterations.len(),
+        p.time_s,
+        p.cost_before,
+        p.cost_after,
+        100.0 * p.cost_change,
+        tr(p.rendezvous_before_s),
+        tr(p.rendezvous_after_s)
+    )
+}
+
+/// The human text of a certificate.
+pub fn certificate_text(c: &Certificate) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "certificate     {} ({:.2} s)",
+        c.verdict.describe(),
+        c.time_s
+    );
+    let _ = writeln!(
+        s,
+        "  feasibility   dynamics gap {:.2e}, {} constraints violated",
+        c.dynamics_gap,
+        c.violations.len()
+    );
+    if let Some(st) = &c.stationarity {
+        let _ = writeln!(
+            s,
+            "  stationarity  residual {:.2e} ({:.2e} relative, largest at {}), {} active ({} strongly), complementarity {:.1e}",
+            st.residual, st.relative, st.worst_variable, st.active, st.strongly_active, st.complementarity
+        );
+    }
+    if let Some(so) = &c.second_order {
+        match &so.inertia {
+            Some(i) => {
+                let _ = writeln!(
+                    s,
+                    "  second order  KKT inertia ({}, {}, {}), expected ({}, {}, 0), delta {:.0e}: {}",
+                    i.positive,
+                    i.negative,
+                    i.zero,
+                    so.expected.positive,
+                    so.expected.negative,
+                    so.delta,
+                    if so.passed { "reduced Hessian positive definite" } else { "failed" }
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  second order  not made: {}",
+                    so.detail.as_deref().unwrap_or("-")
+                );
+            }
+        }
+    }
+    for r in &c.reasons {
+        let _ = writeln!(s, "  - {r}");
     }
     s
 }

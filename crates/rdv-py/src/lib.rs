@@ -4,9 +4,11 @@
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use rdv_cli::certify::{certify, CertifyOptions};
 use rdv_cli::error::Error;
 use rdv_cli::log::{mcap_bytes, num, read_mcap as read_log, write_atomic};
-use rdv_cli::run::{solve_scenario, Overrides, Solution};
+use rdv_cli::polish::PolishOptions;
+use rdv_cli::run::{logged_trajectory, solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::summary::summary_json;
 use rdv_core::constraints::CONSTRAINTS;
@@ -70,6 +72,18 @@ impl NativeSolution {
     fn data_json(&self) -> String {
         solution_data(&self.inner).to_string()
     }
+    /// The optimality certificate of the trajectory held (computed now), as JSON text.
+    fn certify_json(&self, py: Python<'_>) -> String {
+        let inner = &self.inner;
+        let cert = py.detach(|| {
+            certify(
+                &inner.problem,
+                &inner.trajectory(),
+                &CertifyOptions::default(),
+            )
+        });
+        json!(cert).to_string()
+    }
     /// Writes the MCAP log (atomically).
     fn to_mcap(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
         let bytes = py.detach(|| mcap_bytes(&self.inner)).map_err(to_py)?;
@@ -118,7 +132,8 @@ fn scenario_to_toml(params_json: &str) -> PyResult<String> {
 
 /// Solves scenario text at `kaggr`, with the GIL released.
 #[pyfunction]
-#[pyo3(signature = (text, kaggr, dt=None, max_iter=None, max_time=None))]
+#[pyo3(signature = (text, kaggr, dt=None, max_iter=None, max_time=None, polish=false, certify=false))]
+#[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
     text: &str,
@@ -126,6 +141,8 @@ fn solve(
     dt: Option<f64>,
     max_iter: Option<usize>,
     max_time: Option<f64>,
+    polish: bool,
+    certify: bool,
 ) -> PyResult<NativeSolution> {
     if !(kaggr.is_finite() && (0.0..=1.0).contains(&kaggr)) {
         return Err(to_py(Error::input("--kaggr", kaggr, "0 <= k_aggr <= 1")));
@@ -146,7 +163,16 @@ fn solve(
         max_time,
     };
     let sol = py
-        .detach(move || solve_scenario(&file, &text, kaggr, &overrides, &mut |_| {}))
+        .detach(move || {
+            let mut sol = solve_scenario(&file, &text, kaggr, &overrides, &mut |_| {})?;
+            if polish {
+                sol.polish(&PolishOptions::default());
+            }
+            if polish || certify {
+                sol.certify(&CertifyOptions::default());
+            }
+            Ok::<_, Error>(sol)
+        })
         .map_err(to_py)?;
     Ok(NativeSolution { inner: sol })
 }
@@ -200,6 +226,19 @@ fn read_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
     Ok(data.to_string())
 }
 
+/// Certifies the trajectory of an MCAP log written by rdv: the certificate as JSON text.
+#[pyfunction]
+fn certify_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
+    let cert = py
+        .detach(|| {
+            let log = read_log(&path)?;
+            let (problem, t) = logged_trajectory(&path, &log)?;
+            Ok::<_, Error>(certify(&problem, &t, &CertifyOptions::default()))
+        })
+        .map_err(to_py)?;
+    Ok(json!(cert).to_string())
+}
+
 /// The native module.
 #[pymodule]
 fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -211,5 +250,6 @@ fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_to_toml, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(certify_mcap, m)?)?;
     Ok(())
 }

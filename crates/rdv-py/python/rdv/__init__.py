@@ -22,7 +22,17 @@ from ._rdv import ScenarioError
 #: A float64 numpy array.
 Array = npt.NDArray[np.float64]
 
-__all__ = ["Scenario", "Solution", "ScenarioError", "solve", "sweep", "read_mcap", "STATE_NAMES", "INPUT_NAMES"]
+__all__ = [
+    "Scenario",
+    "Solution",
+    "ScenarioError",
+    "solve",
+    "sweep",
+    "read_mcap",
+    "certify",
+    "STATE_NAMES",
+    "INPUT_NAMES",
+]
 
 #: State names, SPEC 4 order (the columns of ``Solution.x``).
 STATE_NAMES = ("e_x", "e_y", "e_z", "e_v", "e_gamma", "e_chi", "e_phi", "v_G", "s_G")
@@ -176,6 +186,19 @@ class Solution:
         """``T_r,d`` of SPEC 7 [s]."""
         return float(self._summary["predicted_rendezvous_time_s"])
 
+    @property
+    def certificate(self) -> Optional[Dict[str, Any]]:
+        """The optimality certificate made with the solve (``solve(..., certify=True)``
+        or ``polish=True``), or None; :func:`certify` makes one for any solution."""
+        c = self._summary.get("certificate")
+        return None if c is None else dict(c)
+
+    @property
+    def polish(self) -> Optional[Dict[str, Any]]:
+        """The SQP polish report (``solve(..., polish=True)``), or None."""
+        p = self._summary.get("polish")
+        return None if p is None else dict(p)
+
     def summary(self) -> Dict[str, Any]:
         """The CLI's summary JSON, as a dictionary."""
         return json.loads(json.dumps(self._summary))
@@ -205,12 +228,17 @@ def solve(
     dt: Optional[float] = None,
     max_iter: Optional[int] = None,
     max_time: Optional[float] = None,
+    polish: bool = False,
+    certify: bool = False,
 ) -> Solution:
     """Solves ``scenario`` at aggressiveness index ``kaggr`` (the GIL is released while solving).
 
-    Raises :class:`ScenarioError` (a ``ValueError``) on bad input, with the CLI's message.
+    With ``polish``, the solution is polished by SQP on the hard-constrained
+    problem and certified (``Solution.polish``, ``Solution.certificate``);
+    with ``certify`` only certified. Raises :class:`ScenarioError` (a
+    ``ValueError``) on bad input, with the CLI's message.
     """
-    native = _rdv.solve(scenario.to_toml(), float(kaggr), dt, max_iter, max_time)
+    native = _rdv.solve(scenario.to_toml(), float(kaggr), dt, max_iter, max_time, bool(polish), bool(certify))
     return Solution(json.loads(native.data_json()), native, scenario)
 
 
@@ -222,3 +250,15 @@ def sweep(scenario: Scenario, kaggrs: Sequence[float]) -> List[Solution]:
 def read_mcap(path: "os.PathLike[str] | str") -> Solution:
     """Reads an MCAP log written by ``rdv solve`` (or ``Solution.to_mcap``)."""
     return Solution(json.loads(_rdv.read_mcap(os.fspath(path))))
+
+
+def certify(source: "Solution | os.PathLike[str] | str") -> Dict[str, Any]:
+    """The optimality certificate (as ``rdv certify``) of a solution, or of the
+    trajectory in an MCAP log written by rdv: ``verdict`` (``certified_local_optimum``,
+    ``feasible_not_certified``, ``infeasible``), ``reasons``, ``violations``,
+    ``stationarity``, ``second_order``."""
+    if isinstance(source, Solution):
+        if source._native is None:
+            raise ScenarioError("this solution was read from a log: certify the log's path instead")
+        return dict(json.loads(source._native.certify_json()))
+    return dict(json.loads(_rdv.certify_mcap(os.fspath(source))))
