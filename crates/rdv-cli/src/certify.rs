@@ -31,7 +31,7 @@ pub struct CertifyOptions {
     pub active_tolerance: f64,
     /// Regularisations `delta` of the KKT matrix's constraint block tried
     /// in turn (see [`SecondOrder`]).
-    pub kkt_regularisation: [f64; 4],
+    pub kkt_regularisation: [f64; 5],
 }
 
 impl Default for CertifyOptions {
@@ -40,7 +40,7 @@ impl Default for CertifyOptions {
             feasibility_tolerance: 1e-6,
             stationarity_tolerance: 1e-6,
             active_tolerance: 1e-6,
-            kkt_regularisation: [1e-2, 1e-4, 1e-6, 1e-8],
+            kkt_regularisation: [1.0, 1e-2, 1e-4, 1e-6, 1e-8],
         }
     }
 }
@@ -152,6 +152,8 @@ pub struct Certificate {
     pub verdict: Verdict,
     /// Why not certified (empty when certified).
     pub reasons: Vec<String>,
+    /// Bounds moved out for this certificate (empty: the problem as stated).
+    pub moved_bounds: Vec<MovedBound>,
     /// SPEC 6 cost of the trajectory.
     pub cost: f64,
     /// Largest dynamics gap (state units).
@@ -187,8 +189,70 @@ pub fn certify(
     trajectory: &Trajectory,
     options: &CertifyOptions,
 ) -> Certificate {
+    certify_nlp(&Nlp::new(problem), trajectory, options)
+}
+
+/// Certifies `trajectory` against `problem` with the inequality bounds moved
+/// by `shifts` (one per row, as a [`PolishReport`](crate::polish::PolishReport) holds them).
+pub fn certify_with_shifts(
+    problem: &Problem,
+    trajectory: &Trajectory,
+    shifts: &[f64],
+    options: &CertifyOptions,
+) -> Certificate {
+    let mut nlp = Nlp::new(problem);
+    for (s, v) in nlp.shifts.iter_mut().zip(shifts) {
+        *s = *v;
+    }
+    certify_nlp(&nlp, trajectory, options)
+}
+
+/// A bound the NLP moved out (see [`Nlp::forced_relaxation`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MovedBound {
+    /// Constraint name.
+    pub constraint: &'static str,
+    /// Knots where its bound is moved.
+    pub knots: usize,
+    /// First time \[s\].
+    pub first_time_s: f64,
+    /// Last time \[s\].
+    pub last_time_s: f64,
+    /// Largest move of the scaled bound (1 = the constraint's full range).
+    pub largest_scaled_shift: f64,
+}
+
+/// The bounds `nlp` moves, per constraint.
+pub fn moved_bounds(nlp: &Nlp) -> Vec<MovedBound> {
+    let mut out: Vec<MovedBound> = Vec::new();
+    for (row, &shift) in nlp.rows.iter().zip(&nlp.shifts) {
+        if shift == 0.0 {
+            continue;
+        }
+        let time = nlp.problem.time(row.knot);
+        let name = CONSTRAINTS[row.constraint].name;
+        match out.iter_mut().find(|m| m.constraint == name) {
+            Some(m) => {
+                m.knots += 1;
+                m.first_time_s = m.first_time_s.min(time);
+                m.last_time_s = m.last_time_s.max(time);
+                m.largest_scaled_shift = m.largest_scaled_shift.max(shift);
+            }
+            None => out.push(MovedBound {
+                constraint: name,
+                knots: 1,
+                first_time_s: time,
+                last_time_s: time,
+                largest_scaled_shift: shift,
+            }),
+        }
+    }
+    out
+}
+
+/// Certifies `trajectory` for the NLP `nlp` (possibly with moved bounds).
+pub fn certify_nlp(nlp: &Nlp, trajectory: &Trajectory, options: &CertifyOptions) -> Certificate {
     let start = Instant::now();
-    let nlp = Nlp::new(problem);
     let values = nlp.values(trajectory);
     let mut reasons = Vec::new();
     let dynamics_gap =
@@ -196,7 +260,7 @@ pub fn certify(
             0.0f64,
             |m, v| if v.is_nan() { f64::NAN } else { m.max(v.abs()) },
         );
-    let (worst_violation, violations) = violations(&nlp, trajectory, &values, options);
+    let (worst_violation, violations) = violations(nlp, trajectory, &values, options);
     // NaN gaps fail both tests
     let gap_ok = dynamics_gap <= options.feasibility_tolerance;
     let feasible = gap_ok && violations.is_empty();
@@ -215,6 +279,7 @@ pub fn certify(
     let size = (nlp.variables(), nlp.equalities(), nlp.rows.len());
     let mut cert = Certificate {
         verdict: Verdict::Infeasible,
+        moved_bounds: moved_bounds(nlp),
         reasons,
         cost: values.cost,
         dynamics_gap,
@@ -571,8 +636,8 @@ fn second_order(
         upper.push((i, i, 0.0));
     }
     // A pass is a proof at any delta (on the null space of A the Schur
-    // complement is H itself); a failure may be delta's, so smaller ones
-    // are tried while the factorisation stays accurate.
+    // complement is H itself); a failure, or an inaccurate factorisation,
+    // may be delta's, so smaller ones are tried in turn.
     let mut last = Err("no regularisation tried".to_string());
     let mut used = 0.0;
     for &delta in &options.kkt_regularisation {
@@ -581,10 +646,8 @@ fn second_order(
         }
         used = delta;
         last = inertia(n + m, &upper, ZERO_PIVOT);
-        match &last {
-            Ok(i) if *i == expected => break,
-            Err(_) => break,
-            Ok(_) => {}
+        if matches!(&last, Ok(i) if *i == expected) {
+            break;
         }
     }
     match last {

@@ -9,7 +9,9 @@ use rdv_cli::certify::{CertifyOptions, Verdict};
 use rdv_cli::error::Error;
 use rdv_cli::log::{read_mcap, write_atomic, write_mcap};
 use rdv_cli::polish::PolishOptions;
-use rdv_cli::run::{format_k, logged_trajectory, solve_scenario, Overrides, Solution};
+use rdv_cli::run::{
+    certify_trajectory, format_k, logged_trajectory, solve_scenario, Overrides, Solution,
+};
 use rdv_cli::scenario_file::{ScenarioFile, STRAIGHT_TOML, TURN90_TOML};
 use rdv_cli::summary::{certificate_text, converged, human_summary, polish_text, summary_json};
 use rdv_core::pronto::IterationRecord;
@@ -432,18 +434,27 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 );
             }
             let mut out = serde_json::Map::new();
-            let trajectory = if polish {
+            let (trajectory, report) = if polish {
                 let (t, report) =
                     rdv_cli::polish::polish(&problem, &trajectory, &PolishOptions::default());
                 print!("{}", polish_text(&report));
                 out.insert("polish".into(), serde_json::json!(report));
-                t
+                (t, Some(report))
             } else {
-                trajectory
+                (trajectory, None)
             };
-            let cert = rdv_cli::certify::certify(&problem, &trajectory, &CertifyOptions::default());
+            let (cert, relaxed) = certify_trajectory(
+                &problem,
+                &trajectory,
+                report.as_ref(),
+                &CertifyOptions::default(),
+            );
             print!("{}", certificate_text(&cert));
             out.insert("certificate".into(), serde_json::json!(cert));
+            if let Some(r) = &relaxed {
+                print!("{}", certificate_text(r));
+                out.insert("certificate_relaxed".into(), serde_json::json!(r));
+            }
             let pretty = serde_json::to_string_pretty(&serde_json::Value::Object(out))
                 .map_err(|e| Error::Internal(e.to_string()))?;
             match (json.as_deref(), &json_file) {

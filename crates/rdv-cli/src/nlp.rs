@@ -77,7 +77,8 @@ pub struct Row {
 /// A sparse matrix entry `(row, column, value)`.
 pub type Entry = (usize, usize, f64);
 
-/// Values of the NLP functions at a trajectory.
+/// Values of the NLP functions at a trajectory (constraint values net of
+/// their bound shifts: feasible means `<= 0`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Values {
     /// SPEC 6 objective `J` (barrier excluded).
@@ -106,6 +107,9 @@ pub struct Nlp<'p> {
     pub problem: &'p Problem,
     /// Inequality rows, knot by knot.
     pub rows: Vec<Row>,
+    /// Bound shifts per row: the NLP's inequality is `c_j <= shift` (all 0
+    /// for the problem as stated; see [`Nlp::forced_relaxation`]).
+    pub shifts: Vec<f64>,
     /// Index of knot `k`'s first row in [`Nlp::rows`] (length `N + 2`).
     row_start: Vec<usize>,
     desired: Vec<(State, Input)>,
@@ -134,10 +138,45 @@ impl<'p> Nlp<'p> {
             .collect();
         Self {
             problem,
+            shifts: vec![0.0; rows.len()],
             rows,
             row_start,
             desired,
         }
+    }
+
+    /// The NLP with the bounds moved out where `t` violates a constraint
+    /// from the first knot it applies at onwards, without a break: a
+    /// violation the given initial state forces (turn90's airspeed, SPEC 5),
+    /// which no trajectory can avoid. Each such row's bound moves to `t`'s
+    /// own value there, so `t` is feasible for the result and an optimum of
+    /// it is the best trajectory that violates no more than `t` does.
+    /// `None` when `t` has no such violation.
+    pub fn forced_relaxation(&self, t: &Trajectory, tolerance: f64) -> Option<Nlp<'p>> {
+        let values = self.values(t);
+        let mut shifts = self.shifts.clone();
+        let mut any = false;
+        for j in 0..CONSTRAINTS.len() {
+            // this constraint's rows in knot order; the run starts at its first row
+            for r in (0..self.rows.len())
+                .filter(|&r| self.rows.get(r).is_some_and(|row| row.constraint == j))
+            {
+                let c = values.constraints.get(r).copied().unwrap_or(f64::NAN);
+                let limit = self.shifts.get(r).copied().unwrap_or(0.0);
+                if c > limit + tolerance {
+                    if let Some(s) = shifts.get_mut(r) {
+                        *s = c;
+                        any = true;
+                    }
+                } else {
+                    break;
+                }
+            }
+        }
+        any.then(|| Nlp {
+            shifts,
+            ..self.clone()
+        })
     }
 
     /// Number of steps `N`.
@@ -239,7 +278,8 @@ impl<'p> Nlp<'p> {
             let c = scaled(&p.model, &p.limits, &x, &u);
             for r in self.knot_rows(k) {
                 if let Some(row) = self.rows.get(r) {
-                    constraints.push(c.get(row.constraint).copied().unwrap_or(f64::NAN));
+                    let shift = self.shifts.get(r).copied().unwrap_or(0.0);
+                    constraints.push(c.get(row.constraint).copied().unwrap_or(f64::NAN) - shift);
                 }
             }
             if k < self.steps() {

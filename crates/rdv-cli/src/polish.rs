@@ -8,7 +8,7 @@
 //! each block's eigenvalues floored so the QP is convex) by clarabel, and
 //! takes an Armijo step on the l1 merit `J + mu (|h|_1 + |c^+|_1)`.
 
-use crate::certify::{fit_multipliers, solve_qp_full};
+use crate::certify::{fit_multipliers, moved_bounds, solve_qp_full, MovedBound};
 use crate::nlp::{Nlp, Trajectory, Values};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
@@ -35,6 +35,11 @@ pub struct PolishOptions {
     /// Constraints within this (scaled) of their bound get a multiplier in
     /// the first iteration's least-squares estimate.
     pub initial_active_tolerance: f64,
+    /// When the start violates a constraint from its first knot on (a
+    /// violation the initial state forces), polish the problem with those
+    /// bounds moved to the start's values ([`Nlp::forced_relaxation`])
+    /// instead of failing on an infeasible QP.
+    pub relax_forced: bool,
 }
 
 impl Default for PolishOptions {
@@ -46,6 +51,7 @@ impl Default for PolishOptions {
             feasibility_tolerance: 1e-9,
             hessian_floor: 1e-8,
             initial_active_tolerance: 1e-2,
+            relax_forced: true,
         }
     }
 }
@@ -76,6 +82,8 @@ pub struct PolishIteration {
     pub step: f64,
     /// Step length taken.
     pub step_length: f64,
+    /// Whether the step taken is the second-order correction of the full step.
+    pub second_order_correction: bool,
     /// Seconds in the QP.
     pub qp_time_s: f64,
 }
@@ -97,6 +105,12 @@ pub struct PolishReport {
     pub rendezvous_before_s: Option<f64>,
     /// Rendezvous time of the result.
     pub rendezvous_after_s: Option<f64>,
+    /// Bounds moved because the start's violation of them is forced.
+    pub moved_bounds: Vec<MovedBound>,
+    /// The moved bounds' shifts per inequality row (for certifying the result
+    /// against the same problem), if any.
+    #[serde(skip)]
+    pub shifts: Option<Vec<f64>>,
     /// Seconds the polish took.
     pub time_s: f64,
 }
@@ -108,7 +122,14 @@ pub fn polish(
     options: &PolishOptions,
 ) -> (Trajectory, PolishReport) {
     let clock = Instant::now();
-    let nlp = Nlp::new(problem);
+    let stated = Nlp::new(problem);
+    let relaxed = if options.relax_forced {
+        stated.forced_relaxation(start, options.feasibility_tolerance)
+    } else {
+        None
+    };
+    let nlp = relaxed.unwrap_or(stated);
+    let moved = relaxed_rows(&nlp);
     let mut w = nlp.pack(start);
     let mut t = start.clone();
     let mut values = nlp.values(&t);
@@ -156,6 +177,7 @@ pub fn polish(
                 infeasibility,
                 step,
                 step_length: 0.0,
+                second_order_correction: false,
                 qp_time_s,
             });
             status = PolishStatus::Converged;
@@ -166,25 +188,48 @@ pub fn polish(
         let merit0 = merit(&values, mu);
         let slope = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>()
             - mu * violation_sum(&values);
+        // the allowance of a few ulps of the merit lets round-off-sized steps pass
+        let allowance = 1e-14 * merit0.abs();
+        let acceptable = |v: &Values, alpha: f64| {
+            merit(v, mu) <= merit0 + 1e-4 * alpha * slope.min(0.0) + allowance
+        };
+        let point = |wt: Vec<f64>| {
+            let tt = nlp.unpack(&wt);
+            let tv = nlp.values(&tt);
+            (wt, tt, tv)
+        };
         let mut alpha = 1.0;
         let mut accepted = None;
-        for _ in 0..40 {
-            let trial: Vec<f64> = w.iter().zip(&p).map(|(a, s)| a + alpha * s).collect();
-            let tt = nlp.unpack(&trial);
-            let tv = nlp.values(&tt);
-            // the allowance of a few ulps of the merit lets round-off-sized steps pass
-            let allowance = 1e-14 * merit0.abs();
-            if merit(&tv, mu) <= merit0 + 1e-4 * alpha * slope.min(0.0) + allowance {
-                accepted = Some((trial, tt, tv));
-                break;
+        let mut second_order_correction = false;
+        let full = point(w.iter().zip(&p).map(|(a, s)| a + s).collect());
+        if acceptable(&full.2, 1.0) {
+            accepted = Some(full);
+        } else {
+            // Maratos: the full step may raise the l1 merit only through the
+            // constraints' curvature; correct it once by the QP with the
+            // constraints re-linearised at the trial point (same matrices)
+            let soc_b = soc_rhs(&qp, &d, &p, &full.2, me);
+            if let Ok((q, _)) = solve_qp_full(&qp.p, &d.gradient, &qp.a, &soc_b, &qp.cones) {
+                let corrected = point(w.iter().zip(&q).map(|(a, s)| a + s).collect());
+                if acceptable(&corrected.2, 1.0) {
+                    accepted = Some(corrected);
+                    second_order_correction = true;
+                }
             }
-            alpha *= 0.5;
+            while accepted.is_none() && alpha > 1e-12 {
+                alpha *= 0.5;
+                let trial = point(w.iter().zip(&p).map(|(a, s)| a + alpha * s).collect());
+                if acceptable(&trial.2, alpha) {
+                    accepted = Some(trial);
+                }
+            }
         }
         iterations.push(PolishIteration {
             cost: values.cost,
             infeasibility,
             step,
             step_length: if accepted.is_some() { alpha } else { 0.0 },
+            second_order_correction,
             qp_time_s,
         });
         let Some((nw, nt, nv)) = accepted else {
@@ -209,14 +254,44 @@ pub fn polish(
         cost_change: (values.cost - cost_before) / cost_before.abs().max(f64::MIN_POSITIVE),
         rendezvous_before_s: rendezvous_time(problem, start),
         rendezvous_after_s: rendezvous_time(problem, &t),
+        moved_bounds: moved_bounds(&nlp),
+        shifts: moved.then(|| nlp.shifts.clone()),
         time_s: clock.elapsed().as_secs_f64(),
     };
     (t, report)
 }
 
+fn relaxed_rows(nlp: &Nlp) -> bool {
+    nlp.shifts.iter().any(|s| *s != 0.0)
+}
+
 /// Rendezvous time (SPEC 7) of a trajectory \[s after t_m\].
 pub fn rendezvous_time(problem: &Problem, t: &Trajectory) -> Option<f64> {
     rendezvous(problem, &t.knots()).map(|r| r.time)
+}
+
+/// Right-hand side of the second-order correction: the constraints'
+/// values at the trial point `w + p`, re-linearised at `w`:
+/// `-(g(w + p) - A p)` for every row `g` of the QP.
+fn soc_rhs(qp: &Qp, d: &crate::nlp::Derivatives, p: &[f64], trial: &Values, me: usize) -> Vec<f64> {
+    let mut ap = vec![0.0; qp.b.len()];
+    for &(r, c, v) in &d.dynamics_jacobian {
+        if let (Some(o), Some(pc)) = (ap.get_mut(r), p.get(c)) {
+            *o += v * pc;
+        }
+    }
+    for &(r, c, v) in &d.constraint_jacobian {
+        if let (Some(o), Some(pc)) = (ap.get_mut(me + r), p.get(c)) {
+            *o += v * pc;
+        }
+    }
+    trial
+        .dynamics
+        .iter()
+        .chain(&trial.constraints)
+        .zip(&ap)
+        .map(|(g, a)| -(g - a))
+        .collect()
 }
 
 fn violation_sum(v: &Values) -> f64 {

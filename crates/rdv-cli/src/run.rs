@@ -1,10 +1,12 @@
 //! Solving a scenario file for one `k_aggr`: the owned [`Solution`] that the
 //! summary, the MCAP logger, the CLI and the Python module all use.
 
-use crate::certify::{certify, Certificate, CertifyOptions};
+use crate::certify::{
+    certify, certify_nlp, certify_with_shifts, Certificate, CertifyOptions, Verdict,
+};
 use crate::error::Error;
 use crate::log::LogContents;
-use crate::nlp::Trajectory;
+use crate::nlp::{Nlp, Trajectory};
 use crate::polish::{polish, PolishOptions, PolishReport};
 use crate::scenario_file::ScenarioFile;
 use rdv_core::constraints::{physical_violation, quantities, CONSTRAINTS, NC};
@@ -66,6 +68,9 @@ pub struct Solution {
     pub polish: Option<PolishReport>,
     /// The optimality certificate of the trajectory, if made.
     pub certificate: Option<Certificate>,
+    /// Its certificate against the problem with the bounds moved where the
+    /// initial state forces a violation (when the stated problem is infeasible there).
+    pub certificate_relaxed: Option<Certificate>,
 }
 
 /// The clock and progress sink handed to the core.
@@ -142,6 +147,7 @@ pub fn solve_scenario(
         solve_time,
         polish: None,
         certificate: None,
+        certificate_relaxed: None,
     })
 }
 
@@ -206,6 +212,27 @@ pub fn logged_trajectory(path: &Path, log: &LogContents) -> Result<(Problem, Tra
     Ok((problem, Trajectory::from_arrays(&log.x, &log.u)))
 }
 
+/// The certificate of `t` for `problem` as stated and, when that is
+/// infeasible where the initial state forces it, the certificate against the
+/// problem with those bounds moved: the polish's (`polished`, if it moved
+/// any) or else `t`'s own violations ([`Nlp::forced_relaxation`]).
+pub fn certify_trajectory(
+    problem: &Problem,
+    t: &Trajectory,
+    polished: Option<&PolishReport>,
+    options: &CertifyOptions,
+) -> (Certificate, Option<Certificate>) {
+    let cert = certify(problem, t, options);
+    let relaxed = match polished.and_then(|p| p.shifts.as_deref()) {
+        Some(s) => Some(certify_with_shifts(problem, t, s, options)),
+        None if cert.verdict == Verdict::Infeasible => Nlp::new(problem)
+            .forced_relaxation(t, options.feasibility_tolerance)
+            .map(|nlp| certify_nlp(&nlp, t, options)),
+        None => None,
+    };
+    (cert, relaxed)
+}
+
 /// Constraint report, rendezvous and dynamics gap of a trajectory.
 fn assess(problem: &Problem, knots: &[Knot]) -> (ConstraintReport, Option<Rendezvous>, f64) {
     (
@@ -266,12 +293,22 @@ impl Solution {
         (self.report, self.rendezvous, self.dynamics_gap) = assess(&self.problem, &knots);
         self.polish = Some(report);
         self.certificate = None;
+        self.certificate_relaxed = None;
     }
 
-    /// Certifies the trajectory held and keeps the certificate.
+    /// Certifies the trajectory held and keeps the certificate; when the
+    /// stated problem is infeasible where the initial state forces it, also
+    /// certifies it against the problem with those bounds moved (the polish's
+    /// if it moved them, else the trajectory's own violations).
     pub fn certify(&mut self, options: &CertifyOptions) -> &Certificate {
-        self.certificate
-            .insert(certify(&self.problem, &self.trajectory(), options))
+        let (cert, relaxed) = certify_trajectory(
+            &self.problem,
+            &self.trajectory(),
+            self.polish.as_ref(),
+            options,
+        );
+        self.certificate_relaxed = relaxed;
+        self.certificate.insert(cert)
     }
 
     /// Derived signals at knot `k`.

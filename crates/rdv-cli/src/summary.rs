@@ -86,6 +86,12 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
         if let Some(c) = &sol.certificate {
             m.insert("certificate".to_string(), timed(json!(c), include_timing));
         }
+        if let Some(c) = &sol.certificate_relaxed {
+            m.insert(
+                "certificate_relaxed".to_string(),
+                timed(json!(c), include_timing),
+            );
+        }
     }
     v
 }
@@ -206,6 +212,9 @@ pub fn human_summary(sol: &Solution) -> String {
     if let Some(c) = &sol.certificate {
         s.push_str(&certificate_text(c));
     }
+    if let Some(c) = &sol.certificate_relaxed {
+        s.push_str(&certificate_text(c));
+    }
     s
 }
 
@@ -219,7 +228,26 @@ pub fn polish_text(p: &PolishReport) -> String {
         v.map(|t| format!("{t:.3} s"))
             .unwrap_or_else(|| "none".into())
     };
-    format!(
+    let moved: Vec<String> = p
+        .moved_bounds
+        .iter()
+        .map(|m| {
+            format!(
+                "{} in [{:.2}, {:.2}] s",
+                m.constraint, m.first_time_s, m.last_time_s
+            )
+        })
+        .collect();
+    let moved = if moved.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "  bounds moved  where the initial state forces a violation: {}\n",
+            moved.join(", ")
+        )
+    };
+    moved
+        + &format!(
         "polish          {status}, {} SQP iterations, {:.2} s\n  cost          {:.9} -> {:.9} ({:+.4} %)\n  rendezvous    {} -> {}\n",
         p.iterations.len(),
         p.time_s,

@@ -364,11 +364,34 @@ fn turn90_is_reported_infeasible_where_its_start_forces_it() {
     // the first knot after the given start, where 22.5 m/s cannot yet be under 18 m/s
     assert!((v.first_time_s - sol.problem.dt).abs() < 1e-9, "{v:?}");
     assert!(v.last_time_s < 3.0, "{v:?}");
-    // the polish cannot leave a violation the initial state forces; it says so
-    sol.polish(&PolishOptions::default());
+    // against the problem with that bound moved to the trajectory's own
+    // values there, the trajectory is feasible and PRONTO's barrier optimum
+    // is close to stationary but, interior elsewhere, not certified
+    let relaxed = sol.certificate_relaxed.as_ref().unwrap();
+    assert_eq!(
+        relaxed.verdict,
+        Verdict::FeasibleNotCertified,
+        "{:?}",
+        relaxed.reasons
+    );
+    assert_eq!(relaxed.moved_bounds.len(), 1);
+    let m = &relaxed.moved_bounds[0];
+    assert_eq!(m.constraint, "airspeed_max");
+    assert_eq!(
+        (m.first_time_s, m.last_time_s),
+        (v.first_time_s, v.last_time_s)
+    );
+    // the polish of the problem as stated cannot leave a violation the
+    // initial state forces; it says so and keeps the start
+    let stated = PolishOptions {
+        relax_forced: false,
+        ..PolishOptions::default()
+    };
+    sol.polish(&stated);
     let r = sol.polish.as_ref().unwrap();
     assert!(matches!(r.status, PolishStatus::QpFailed(_)), "{r:?}");
     assert_eq!(r.cost_after, r.cost_before);
+    assert!(r.moved_bounds.is_empty() && r.shifts.is_none());
 }
 
 #[test]

@@ -4,11 +4,11 @@
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use rdv_cli::certify::{certify, CertifyOptions};
+use rdv_cli::certify::{Certificate, CertifyOptions};
 use rdv_cli::error::Error;
 use rdv_cli::log::{mcap_bytes, num, read_mcap as read_log, write_atomic};
 use rdv_cli::polish::PolishOptions;
-use rdv_cli::run::{logged_trajectory, solve_scenario, Overrides, Solution};
+use rdv_cli::run::{certify_trajectory, logged_trajectory, solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::summary::summary_json;
 use rdv_core::constraints::CONSTRAINTS;
@@ -75,14 +75,15 @@ impl NativeSolution {
     /// The optimality certificate of the trajectory held (computed now), as JSON text.
     fn certify_json(&self, py: Python<'_>) -> String {
         let inner = &self.inner;
-        let cert = py.detach(|| {
-            certify(
+        let (cert, relaxed) = py.detach(|| {
+            certify_trajectory(
                 &inner.problem,
                 &inner.trajectory(),
+                inner.polish.as_ref(),
                 &CertifyOptions::default(),
             )
         });
-        json!(cert).to_string()
+        certificate_json(&cert, relaxed.as_ref())
     }
     /// Writes the MCAP log (atomically).
     fn to_mcap(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
@@ -226,6 +227,15 @@ fn read_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
     Ok(data.to_string())
 }
 
+/// A certificate as JSON text, with the relaxed one (if any) under `relaxed`.
+fn certificate_json(cert: &Certificate, relaxed: Option<&Certificate>) -> String {
+    let mut v = json!(cert);
+    if let (Some(m), Some(r)) = (v.as_object_mut(), relaxed) {
+        m.insert("relaxed".to_string(), json!(r));
+    }
+    v.to_string()
+}
+
 /// Certifies the trajectory of an MCAP log written by rdv: the certificate as JSON text.
 #[pyfunction]
 fn certify_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
@@ -233,10 +243,15 @@ fn certify_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
         .detach(|| {
             let log = read_log(&path)?;
             let (problem, t) = logged_trajectory(&path, &log)?;
-            Ok::<_, Error>(certify(&problem, &t, &CertifyOptions::default()))
+            Ok::<_, Error>(certify_trajectory(
+                &problem,
+                &t,
+                None,
+                &CertifyOptions::default(),
+            ))
         })
         .map_err(to_py)?;
-    Ok(json!(cert).to_string())
+    Ok(certificate_json(&cert.0, cert.1.as_ref()))
 }
 
 /// The native module.
