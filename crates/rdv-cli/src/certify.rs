@@ -303,10 +303,10 @@ pub fn certify_nlp(nlp: &Nlp, trajectory: &Trajectory, options: &CertifyOptions)
         .filter(|(_, c)| **c >= -options.active_tolerance)
         .map(|(i, _)| i)
         .collect();
-    match fit_multipliers(&nlp, &d, &active) {
+    match fit_multipliers(nlp, &d, &active) {
         Err(why) => cert.reasons.push(format!("multiplier fit failed: {why}")),
         Ok(y) => {
-            let st = stationarity(&nlp, &d, &values, &y, &active);
+            let st = stationarity(nlp, &d, &values, &y, &active);
             let ok1 = st.relative <= options.stationarity_tolerance;
             if !ok1 {
                 cert.reasons.push(format!(
@@ -314,7 +314,7 @@ pub fn certify_nlp(nlp: &Nlp, trajectory: &Trajectory, options: &CertifyOptions)
                     st.relative, options.stationarity_tolerance, st.worst_variable
                 ));
             }
-            let so = second_order(&nlp, trajectory, &d, &y, st.largest_multiplier, options);
+            let so = second_order(nlp, trajectory, &d, &y, st.largest_multiplier, options);
             if !so.passed {
                 cert.reasons.push(match (&so.inertia, &so.detail) {
                     (_, Some(why)) => format!("second-order check not made: {why}"),

@@ -270,6 +270,7 @@ pub fn mcap_bytes(sol: &Solution) -> Result<Vec<u8>, Error> {
     md.insert("kaggr".to_string(), format!("{}", sol.k_aggr));
     md.insert("summary".to_string(), summary_json(sol, false).to_string());
     md.insert("settings".to_string(), format!("{:?}", sol.settings));
+    #[cfg(feature = "certify")]
     if let Some(c) = &sol.certificate {
         let mut v = serde_json::to_value(c).map_err(|e| Error::Internal(e.to_string()))?;
         if let Some(m) = v.as_object_mut() {

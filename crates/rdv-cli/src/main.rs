@@ -5,15 +5,19 @@
 //! certified); 4 (`certify`) infeasible; 2 bad input; 1 internal error.
 
 use clap::{Parser, Subcommand};
+#[cfg(feature = "certify")]
 use rdv_cli::certify::{CertifyOptions, Verdict};
 use rdv_cli::error::Error;
 use rdv_cli::log::{read_mcap, write_atomic, write_mcap};
+#[cfg(feature = "certify")]
 use rdv_cli::polish::PolishOptions;
-use rdv_cli::run::{
-    certify_trajectory, format_k, logged_trajectory, solve_scenario, Overrides, Solution,
-};
+#[cfg(feature = "certify")]
+use rdv_cli::run::{certify_trajectory, logged_trajectory};
+use rdv_cli::run::{format_k, solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::{ScenarioFile, STRAIGHT_TOML, TURN90_TOML};
-use rdv_cli::summary::{certificate_text, converged, human_summary, polish_text, summary_json};
+#[cfg(feature = "certify")]
+use rdv_cli::summary::{certificate_text, polish_text};
+use rdv_cli::summary::{converged, human_summary, summary_json};
 use rdv_core::pronto::IterationRecord;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -228,6 +232,115 @@ fn solve_one(
     solve_scenario(file, text, k, overrides, &mut *progress)
 }
 
+#[cfg(feature = "certify")]
+fn certify_command(
+    file: Option<PathBuf>,
+    scenario: Option<PathBuf>,
+    kaggr: f64,
+    dt: Option<f64>,
+    polish: bool,
+    json: Option<String>,
+) -> Result<ExitCode, Error> {
+    let json_file = json.as_deref().filter(|p| *p != "-").map(PathBuf::from);
+    if let Some(p) = &json_file {
+        check_writable(p)?;
+    }
+    let (problem, trajectory, pronto) = match &file {
+        Some(path) => {
+            let log = read_mcap(path)?;
+            let (problem, trajectory) = logged_trajectory(path, &log)?;
+            (problem, trajectory, None)
+        }
+        None => {
+            check_kaggr(kaggr)?;
+            let (f, text) = load(&scenario)?;
+            let overrides = Overrides {
+                dt,
+                ..Overrides::default()
+            };
+            let sol = solve_one(&f, &text, kaggr, &overrides, true)?;
+            let t = sol.trajectory();
+            (sol.problem, t, Some(sol.outcome))
+        }
+    };
+    if let Some(o) = pronto {
+        println!(
+            "solved          {} in {} iterations, cost {:.9}",
+            o.status.name(),
+            o.iterations,
+            o.cost
+        );
+    }
+    let mut out = serde_json::Map::new();
+    let (trajectory, report) = if polish {
+        let (t, report) = rdv_cli::polish::polish(&problem, &trajectory, &PolishOptions::default());
+        print!("{}", polish_text(&report));
+        out.insert("polish".into(), serde_json::json!(report));
+        (t, Some(report))
+    } else {
+        (trajectory, None)
+    };
+    let (cert, relaxed) = certify_trajectory(
+        &problem,
+        &trajectory,
+        report.as_ref(),
+        &CertifyOptions::default(),
+    );
+    print!("{}", certificate_text(&cert));
+    out.insert("certificate".into(), serde_json::json!(cert));
+    if let Some(r) = &relaxed {
+        print!("{}", certificate_text(r));
+        out.insert("certificate_relaxed".into(), serde_json::json!(r));
+    }
+    let pretty = serde_json::to_string_pretty(&serde_json::Value::Object(out))
+        .map_err(|e| Error::Internal(e.to_string()))?;
+    match (json.as_deref(), &json_file) {
+        (Some("-"), _) => println!("{pretty}"),
+        (_, Some(p)) => write_atomic(p, pretty.as_bytes())?,
+        _ => {}
+    }
+    Ok(match cert.verdict {
+        Verdict::CertifiedLocalOptimum => ExitCode::SUCCESS,
+        Verdict::FeasibleNotCertified => ExitCode::from(3),
+        Verdict::Infeasible => ExitCode::from(4),
+    })
+}
+
+#[cfg(not(feature = "certify"))]
+fn certify_command(
+    _file: Option<PathBuf>,
+    _scenario: Option<PathBuf>,
+    _kaggr: f64,
+    _dt: Option<f64>,
+    _polish: bool,
+    _json: Option<String>,
+) -> Result<ExitCode, Error> {
+    Err(without_certify())
+}
+
+/// Polishes (with `polish`) and certifies a solution.
+#[cfg(feature = "certify")]
+fn offline(sol: &mut Solution, polish: bool) -> Result<(), Error> {
+    if polish {
+        sol.polish(&PolishOptions::default());
+    }
+    sol.certify(&CertifyOptions::default());
+    Ok(())
+}
+
+#[cfg(not(feature = "certify"))]
+fn offline(_sol: &mut Solution, _polish: bool) -> Result<(), Error> {
+    Err(without_certify())
+}
+
+#[cfg(not(feature = "certify"))]
+fn without_certify() -> Error {
+    Error::Usage(
+        "this rdv was built without the certify feature (the offline certificate and polish)"
+            .to_string(),
+    )
+}
+
 fn run(cli: Cli) -> Result<ExitCode, Error> {
     match cli.command {
         Command::Solve {
@@ -268,12 +381,14 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 max_iterations: max_iter,
                 max_time,
             };
-            let mut sol = solve_one(&file, &text, kaggr, &overrides, quiet)?;
-            if polish {
-                sol.polish(&PolishOptions::default());
-            }
+            // fail before the solve if the tools are not built in
+            #[cfg(not(feature = "certify"))]
             if polish || certify {
-                sol.certify(&CertifyOptions::default());
+                return Err(without_certify());
+            }
+            let mut sol = solve_one(&file, &text, kaggr, &overrides, quiet)?;
+            if polish || certify {
+                offline(&mut sol, polish)?;
             }
             write_mcap(&sol, &out)?;
             let summary = summary_json(&sol, true);
@@ -402,72 +517,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             dt,
             polish,
             json,
-        } => {
-            let json_file = json.as_deref().filter(|p| *p != "-").map(PathBuf::from);
-            if let Some(p) = &json_file {
-                check_writable(p)?;
-            }
-            let (problem, trajectory, pronto) = match &file {
-                Some(path) => {
-                    let log = read_mcap(path)?;
-                    let (problem, trajectory) = logged_trajectory(path, &log)?;
-                    (problem, trajectory, None)
-                }
-                None => {
-                    check_kaggr(kaggr)?;
-                    let (f, text) = load(&scenario)?;
-                    let overrides = Overrides {
-                        dt,
-                        ..Overrides::default()
-                    };
-                    let sol = solve_one(&f, &text, kaggr, &overrides, true)?;
-                    let t = sol.trajectory();
-                    (sol.problem, t, Some(sol.outcome))
-                }
-            };
-            if let Some(o) = pronto {
-                println!(
-                    "solved          {} in {} iterations, cost {:.9}",
-                    o.status.name(),
-                    o.iterations,
-                    o.cost
-                );
-            }
-            let mut out = serde_json::Map::new();
-            let (trajectory, report) = if polish {
-                let (t, report) =
-                    rdv_cli::polish::polish(&problem, &trajectory, &PolishOptions::default());
-                print!("{}", polish_text(&report));
-                out.insert("polish".into(), serde_json::json!(report));
-                (t, Some(report))
-            } else {
-                (trajectory, None)
-            };
-            let (cert, relaxed) = certify_trajectory(
-                &problem,
-                &trajectory,
-                report.as_ref(),
-                &CertifyOptions::default(),
-            );
-            print!("{}", certificate_text(&cert));
-            out.insert("certificate".into(), serde_json::json!(cert));
-            if let Some(r) = &relaxed {
-                print!("{}", certificate_text(r));
-                out.insert("certificate_relaxed".into(), serde_json::json!(r));
-            }
-            let pretty = serde_json::to_string_pretty(&serde_json::Value::Object(out))
-                .map_err(|e| Error::Internal(e.to_string()))?;
-            match (json.as_deref(), &json_file) {
-                (Some("-"), _) => println!("{pretty}"),
-                (_, Some(p)) => write_atomic(p, pretty.as_bytes())?,
-                _ => {}
-            }
-            Ok(match cert.verdict {
-                Verdict::CertifiedLocalOptimum => ExitCode::SUCCESS,
-                Verdict::FeasibleNotCertified => ExitCode::from(3),
-                Verdict::Infeasible => ExitCode::from(4),
-            })
-        }
+        } => certify_command(file, scenario, kaggr, dt, polish, json),
         Command::Inspect { file } => {
             let log = read_mcap(&file)?;
             println!("file      {}", file.display());

@@ -23,13 +23,18 @@ use std::time::Instant;
 pub struct PolishOptions {
     /// Most SQP iterations.
     pub max_iterations: usize,
+    /// Wall-clock budget \[s\]: no new iteration starts after it.
+    pub max_time_s: f64,
     /// Converged when the QP step's largest component is below this.
     pub step_tolerance: f64,
     /// Converged when the step's predicted cost change is below this
     /// (relative) on a point feasible to `feasibility_tolerance`.
     pub cost_tolerance: f64,
-    /// Largest dynamics gap or scaled violation for that test.
+    /// Largest dynamics gap or scaled violation for those tests.
     pub feasibility_tolerance: f64,
+    /// Converged also when the Lagrangian gradient with the QP's multipliers
+    /// is below this, relative to the terms that cancel in it, on a feasible point.
+    pub stationarity_tolerance: f64,
     /// Smallest eigenvalue a Hessian block keeps (the QP must be convex).
     pub hessian_floor: f64,
     /// Constraints within this (scaled) of their bound get a multiplier in
@@ -46,9 +51,11 @@ impl Default for PolishOptions {
     fn default() -> Self {
         Self {
             max_iterations: 20,
+            max_time_s: 30.0,
             step_tolerance: 1e-8,
             cost_tolerance: 1e-13,
             feasibility_tolerance: 1e-9,
+            stationarity_tolerance: 1e-9,
             hessian_floor: 1e-8,
             initial_active_tolerance: 1e-2,
             relax_forced: true,
@@ -64,11 +71,26 @@ pub enum PolishStatus {
     Converged,
     /// The iteration budget ran out.
     MaxIterations,
+    /// The time budget ran out.
+    TimeLimit,
     /// A QP could not be solved (for example, the linearised constraints are
     /// infeasible when the start violates a constraint it cannot leave).
     QpFailed(String),
     /// No step length decreased the merit.
     LineSearchFailed,
+}
+
+impl PolishStatus {
+    /// Name as in the summary JSON (`converged`, `max_iterations`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            PolishStatus::Converged => "converged",
+            PolishStatus::MaxIterations => "max_iterations",
+            PolishStatus::TimeLimit => "time_limit",
+            PolishStatus::QpFailed(_) => "qp_failed",
+            PolishStatus::LineSearchFailed => "line_search_failed",
+        }
+    }
 }
 
 /// One SQP iteration.
@@ -150,6 +172,10 @@ pub fn polish(
     let mut iterations = Vec::new();
     let mut status = PolishStatus::MaxIterations;
     for _ in 0..options.max_iterations {
+        if clock.elapsed().as_secs_f64() > options.max_time_s {
+            status = PolishStatus::TimeLimit;
+            break;
+        }
         let d = nlp.derivatives(&t);
         let qp_clock = Instant::now();
         let qp = build_qp(&nlp, &t, &values, &d, &y_eq, &y_in, options.hessian_floor);
@@ -169,7 +195,20 @@ pub fn polish(
         let predicted = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>();
         // a step too small to matter, or one that can no longer change the
         // cost beyond round-off on a feasible point
-        let negligible = predicted.abs() <= options.cost_tolerance * (1.0 + values.cost.abs())
+        // or a point already stationary with the QP's multipliers
+        let kkt = {
+            let r = nlp.lagrangian_gradient(&d, &z_eq, &z_in);
+            let zero_y = vec![0.0; z_in.len()];
+            let eq = nlp.lagrangian_gradient(&d, &z_eq, &zero_y);
+            let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            // relative to the terms that cancel: grad J, J_eq^T z_eq, J_in^T z_in
+            let terms = amax(&d.gradient).max(amax(&eq)).max(amax(
+                &r.iter().zip(&eq).map(|(a, b)| a - b).collect::<Vec<_>>(),
+            ));
+            amax(&r) <= options.stationarity_tolerance * terms.max(f64::MIN_POSITIVE)
+        };
+        let negligible = (kkt
+            || predicted.abs() <= options.cost_tolerance * (1.0 + values.cost.abs()))
             && infeasibility <= options.feasibility_tolerance;
         if step <= options.step_tolerance || negligible {
             iterations.push(PolishIteration {

@@ -1,12 +1,16 @@
 //! Solving a scenario file for one `k_aggr`: the owned [`Solution`] that the
 //! summary, the MCAP logger, the CLI and the Python module all use.
 
+#[cfg(feature = "certify")]
 use crate::certify::{
     certify, certify_nlp, certify_with_shifts, Certificate, CertifyOptions, Verdict,
 };
 use crate::error::Error;
 use crate::log::LogContents;
-use crate::nlp::{Nlp, Trajectory};
+#[cfg(feature = "certify")]
+use crate::nlp::Nlp;
+use crate::nlp::Trajectory;
+#[cfg(feature = "certify")]
 use crate::polish::{polish, PolishOptions, PolishReport};
 use crate::scenario_file::ScenarioFile;
 use rdv_core::constraints::{physical_violation, quantities, CONSTRAINTS, NC};
@@ -65,11 +69,14 @@ pub struct Solution {
     /// Wall-clock solve time \[s\].
     pub solve_time: f64,
     /// The SQP polish, if run (the trajectory above is then the polished one).
+    #[cfg(feature = "certify")]
     pub polish: Option<PolishReport>,
     /// The optimality certificate of the trajectory, if made.
+    #[cfg(feature = "certify")]
     pub certificate: Option<Certificate>,
     /// Its certificate against the problem with the bounds moved where the
     /// initial state forces a violation (when the stated problem is infeasible there).
+    #[cfg(feature = "certify")]
     pub certificate_relaxed: Option<Certificate>,
 }
 
@@ -145,8 +152,11 @@ pub fn solve_scenario(
         rendezvous,
         dynamics_gap,
         solve_time,
+        #[cfg(feature = "certify")]
         polish: None,
+        #[cfg(feature = "certify")]
         certificate: None,
+        #[cfg(feature = "certify")]
         certificate_relaxed: None,
     })
 }
@@ -212,6 +222,7 @@ pub fn logged_trajectory(path: &Path, log: &LogContents) -> Result<(Problem, Tra
     Ok((problem, Trajectory::from_arrays(&log.x, &log.u)))
 }
 
+#[cfg(feature = "certify")]
 /// The certificate of `t` for `problem` as stated and, when that is
 /// infeasible where the initial state forces it, the certificate against the
 /// problem with those bounds moved: the polish's (`polished`, if it moved
@@ -277,11 +288,14 @@ impl Solution {
 
     /// SPEC 6 cost of the trajectory held (the polished one after [`Solution::polish`]).
     pub fn cost(&self) -> f64 {
-        self.polish
-            .as_ref()
-            .map_or(self.outcome.cost, |p| p.cost_after)
+        #[cfg(feature = "certify")]
+        if let Some(p) = &self.polish {
+            return p.cost_after;
+        }
+        self.outcome.cost
     }
 
+    #[cfg(feature = "certify")]
     /// Polishes the trajectory by SQP on the hard-constrained problem and
     /// replaces it with the result (the solver outcome stays PRONTO's).
     pub fn polish(&mut self, options: &PolishOptions) {
@@ -296,6 +310,7 @@ impl Solution {
         self.certificate_relaxed = None;
     }
 
+    #[cfg(feature = "certify")]
     /// Certifies the trajectory held and keeps the certificate; when the
     /// stated problem is infeasible where the initial state forces it, also
     /// certifies it against the problem with those bounds moved (the polish's

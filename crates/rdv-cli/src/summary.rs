@@ -1,7 +1,9 @@
 //! The run summary: a JSON object (documented in README.md) and the human
 //! text the CLI prints.
 
+#[cfg(feature = "certify")]
 use crate::certify::Certificate;
+#[cfg(feature = "certify")]
 use crate::polish::{PolishReport, PolishStatus};
 use crate::run::Solution;
 use rdv_core::constraints::CONSTRAINTS;
@@ -79,13 +81,16 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
         if include_timing {
             m.insert("solve_time_s".to_string(), json!(sol.solve_time));
         }
+        #[cfg(feature = "certify")]
         if let Some(p) = &sol.polish {
             m.insert("pronto_cost".to_string(), json!(finite_or_null(o.cost)));
             m.insert("polish".to_string(), timed(json!(p), include_timing));
         }
+        #[cfg(feature = "certify")]
         if let Some(c) = &sol.certificate {
             m.insert("certificate".to_string(), timed(json!(c), include_timing));
         }
+        #[cfg(feature = "certify")]
         if let Some(c) = &sol.certificate_relaxed {
             m.insert(
                 "certificate_relaxed".to_string(),
@@ -96,6 +101,7 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
     v
 }
 
+#[cfg(feature = "certify")]
 /// `v` without its `time_s` fields when timing is excluded (byte-identical logs).
 fn timed(mut v: Value, include_timing: bool) -> Value {
     fn strip(v: &mut Value) {
@@ -206,23 +212,27 @@ pub fn human_summary(sol: &Solution) -> String {
     if !any_violated {
         let _ = writeln!(s, "violated constraints: none");
     }
-    if let Some(p) = &sol.polish {
-        s.push_str(&polish_text(p));
-    }
-    if let Some(c) = &sol.certificate {
-        s.push_str(&certificate_text(c));
-    }
-    if let Some(c) = &sol.certificate_relaxed {
-        s.push_str(&certificate_text(c));
+    #[cfg(feature = "certify")]
+    {
+        if let Some(p) = &sol.polish {
+            s.push_str(&polish_text(p));
+        }
+        for c in [&sol.certificate, &sol.certificate_relaxed]
+            .into_iter()
+            .flatten()
+        {
+            s.push_str(&certificate_text(c));
+        }
     }
     s
 }
 
+#[cfg(feature = "certify")]
 /// The human text of a polish report.
 pub fn polish_text(p: &PolishReport) -> String {
     let status = match &p.status {
         PolishStatus::QpFailed(why) => format!("QP failed: {why}"),
-        other => format!("{other:?}").to_lowercase(),
+        other => other.name().to_string(),
     };
     let tr = |v: Option<f64>| {
         v.map(|t| format!("{t:.3} s"))
@@ -259,6 +269,7 @@ pub fn polish_text(p: &PolishReport) -> String {
     )
 }
 
+#[cfg(feature = "certify")]
 /// The human text of a certificate.
 pub fn certificate_text(c: &Certificate) -> String {
     use std::fmt::Write;

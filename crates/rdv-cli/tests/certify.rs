@@ -402,3 +402,46 @@ fn trajectory_arrays_round_trip() {
     assert_eq!(Trajectory::from_arrays(&x, &u), t);
     let _: [f64; NU] = u[0];
 }
+
+#[test]
+fn polish_moves_only_the_forced_bounds_and_improves_on_pronto() {
+    // turn90's start on a 30 s horizon: the airspeed violation of the first
+    // 2 s is forced; the polish works on the problem with those bounds moved
+    let mut sc = Scenario::turn90();
+    sc.horizon = Horizon::Fixed(30.0);
+    let p = Problem::new(&sc, 0.5).unwrap();
+    let mut knots = vec![rdv_core::pronto::Knot::default(); p.knots()];
+    let mut log = vec![rdv_core::pronto::IterationRecord::default(); 4000];
+    let mut ws = rdv_core::pronto::Workspace::new(&mut knots, &mut log);
+    let settings = rdv_core::pronto::Settings::default();
+    let outcome = rdv_core::pronto::solve(&p, &settings, &mut ws, &mut rdv_core::pronto::Silent);
+    assert_eq!(outcome.status, rdv_core::pronto::Status::Converged);
+    let kn = ws.knots();
+    let t = Trajectory {
+        x: kn.iter().map(|k| k.x).collect(),
+        u: kn.iter().take(p.steps).map(|k| k.u).collect(),
+    };
+    let (polished, report) = rdv_cli::polish::polish(&p, &t, &PolishOptions::default());
+    assert_eq!(report.moved_bounds.len(), 1, "{report:?}");
+    assert_eq!(report.moved_bounds[0].constraint, "airspeed_max");
+    assert!(report.moved_bounds[0].last_time_s < 3.0);
+    assert!(report.cost_after < report.cost_before, "{report:?}");
+    let shifts = report.shifts.clone().unwrap();
+    let options = CertifyOptions::default();
+    let relaxed = rdv_cli::certify::certify_with_shifts(&p, &polished, &shifts, &options);
+    assert_ne!(
+        relaxed.verdict,
+        Verdict::Infeasible,
+        "{:?}",
+        relaxed.reasons
+    );
+    let st = relaxed.stationarity.as_ref().unwrap();
+    assert!(st.relative < 1e-6, "{st:?} {report:?}");
+    // against the problem as stated it stays infeasible, at the start only
+    let stated = certify(&p, &polished, &options);
+    assert_eq!(stated.verdict, Verdict::Infeasible);
+    assert!(stated
+        .violations
+        .iter()
+        .all(|v| v.constraint == "airspeed_max" && v.last_time_s < 3.0));
+}
