@@ -8,14 +8,14 @@
 //! [`polish`](crate::polish)ed one, or a trajectory read from a log.
 
 use crate::nlp::{add_transpose_product, Derivatives, Entry, Nlp, Trajectory, Values};
+use crate::qp::solve_qp;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SupportedConeT;
 use rdv_core::constraints::{physical_violation, CONSTRAINTS, NC};
 use rdv_core::model::{input, state, NU, NX, NXU};
 use rdv_core::problem::Problem;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Tolerances of the certificate.
@@ -159,7 +159,7 @@ pub struct Certificate {
     /// Largest dynamics gap (state units).
     pub dynamics_gap: f64,
     /// Worst violation of each constraint in its physical unit (0: satisfied).
-    pub worst_violation: Vec<(&'static str, f64)>,
+    pub worst_violation: BTreeMap<&'static str, f64>,
     /// Constraints violated beyond tolerance.
     pub violations: Vec<Violation>,
     /// First-order conditions (absent if the multiplier fit failed).
@@ -346,7 +346,7 @@ fn violations(
     t: &Trajectory,
     values: &Values,
     options: &CertifyOptions,
-) -> (Vec<(&'static str, f64)>, Vec<Violation>) {
+) -> (BTreeMap<&'static str, f64>, Vec<Violation>) {
     let p = nlp.problem;
     let mut worst = [0.0f64; NC];
     let mut found: [Option<Violation>; NC] = Default::default();
@@ -409,12 +409,6 @@ pub fn fit_multipliers(
     let me = nlp.equalities();
     let na = active.len();
     let nv = me + na + n;
-    let mut slot = vec![usize::MAX; nlp.rows.len()];
-    for (a, &r) in active.iter().enumerate() {
-        if let Some(s) = slot.get_mut(r) {
-            *s = a;
-        }
-    }
     // rows 0..n: r - J_eq^T y_eq - J_A^T y_A = g; rows n..n+na: -y_A <= 0
     let (mut ri, mut ci, mut vi) = (Vec::new(), Vec::new(), Vec::new());
     for &(r, c, v) in &d.dynamics_jacobian {
@@ -422,12 +416,10 @@ pub fn fit_multipliers(
         ci.push(r);
         vi.push(-v);
     }
-    for &(r, c, v) in &d.constraint_jacobian {
-        if let Some(&a) = slot.get(r).filter(|a| **a != usize::MAX) {
-            ri.push(c);
-            ci.push(me + a);
-            vi.push(-v);
-        }
+    for (a, c, v) in restrict_rows(&d.constraint_jacobian, active, nlp.rows.len()) {
+        ri.push(c);
+        ci.push(me + a);
+        vi.push(-v);
     }
     for i in 0..n {
         ri.push(i);
@@ -471,41 +463,18 @@ pub fn fit_multipliers(
     })
 }
 
-/// Solves a clarabel QP and returns its primal solution, or why not.
-pub(crate) fn solve_qp(
-    p: &CscMatrix<f64>,
-    q: &[f64],
-    a: &CscMatrix<f64>,
-    b: &[f64],
-    cones: &[SupportedConeT<f64>],
-) -> Result<Vec<f64>, String> {
-    solve_qp_full(p, q, a, b, cones).map(|(x, _)| x)
-}
-
-/// Solves a clarabel QP: primal solution and the constraint duals `z`.
-pub(crate) fn solve_qp_full(
-    p: &CscMatrix<f64>,
-    q: &[f64],
-    a: &CscMatrix<f64>,
-    b: &[f64],
-    cones: &[SupportedConeT<f64>],
-) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(200)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings).map_err(|e| e.to_string())?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            Ok((solver.solution.x.clone(), solver.solution.z.clone()))
+/// The entries of `m` (with `rows` rows) on the selected rows, each row
+/// renumbered by its position in `selected`.
+fn restrict_rows(m: &[Entry], selected: &[usize], rows: usize) -> Vec<Entry> {
+    let mut slot = vec![None; rows];
+    for (a, &r) in selected.iter().enumerate() {
+        if let Some(s) = slot.get_mut(r) {
+            *s = Some(a);
         }
-        other => Err(format!("clarabel: {other:?}")),
     }
+    m.iter()
+        .filter_map(|&(r, c, v)| slot.get(r).copied().flatten().map(|a| (a, c, v)))
+        .collect()
 }
 
 fn stationarity(
@@ -621,16 +590,8 @@ fn second_order(
     for &(r, c, v) in &d.dynamics_jacobian {
         upper.push((c, n + r, v));
     }
-    let mut slot = vec![usize::MAX; nlp.rows.len()];
-    for (a, &r) in strong.iter().enumerate() {
-        if let Some(s) = slot.get_mut(r) {
-            *s = a;
-        }
-    }
-    for &(r, c, v) in &d.constraint_jacobian {
-        if let Some(&a) = slot.get(r).filter(|a| **a != usize::MAX) {
-            upper.push((c, n + me + a, v));
-        }
+    for (a, c, v) in restrict_rows(&d.constraint_jacobian, &strong, nlp.rows.len()) {
+        upper.push((c, n + me + a, v));
     }
     for i in n..n + m {
         upper.push((i, i, 0.0));

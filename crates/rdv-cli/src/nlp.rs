@@ -1,6 +1,6 @@
 //! The full-horizon discretised NLP of SPEC 6 and 9 with the constraints
-//! hard (SPEC 5): what [`certify`](crate::certify) checks a trajectory
-//! against and [`polish`](crate::polish) solves by SQP.
+//! hard (SPEC 5): what `certify` checks a trajectory
+//! against and `polish` solves by SQP.
 //!
 //! Variables `w = (u_0, x_1, u_1, ..., x_{N-1}, u_{N-1}, x_N)` (`x_0` is
 //! given), `13 N` of them; equality constraints `h_k = x_{k+1} - F(x_k, u_k)`

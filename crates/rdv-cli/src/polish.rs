@@ -8,8 +8,9 @@
 //! each block's eigenvalues floored so the QP is convex) by clarabel, and
 //! takes an Armijo step on the l1 merit `J + mu (|h|_1 + |c^+|_1)`.
 
-use crate::certify::{fit_multipliers, moved_bounds, solve_qp_full, MovedBound};
+use crate::certify::{fit_multipliers, moved_bounds, MovedBound};
 use crate::nlp::{Nlp, Trajectory, Values};
+use crate::qp::solve_qp_full;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use rdv_core::model::NXU;

@@ -286,7 +286,7 @@ impl Solution {
         Trajectory::from_arrays(&self.x, &self.u)
     }
 
-    /// SPEC 6 cost of the trajectory held (the polished one after [`Solution::polish`]).
+    /// SPEC 6 cost of the trajectory held (the polished one after `Solution::polish`).
     pub fn cost(&self) -> f64 {
         #[cfg(feature = "certify")]
         if let Some(p) = &self.polish {
