@@ -184,6 +184,13 @@ def test_polish_and_certify(solved, tmp_path):
     polished.to_mcap(log)
     again = rdv.certify(log)
     assert again["verdict"] == "certified_local_optimum"
+    # the log's metadata carries the certificate it was written with
+    from mcap.reader import make_reader
+    with open(log, "rb") as f:
+        meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    logged = json.loads(meta["rdv.run"]["certificate"])
+    assert logged["verdict"] == "certified_local_optimum"
+    assert logged["cost"] == cert["cost"]
     assert again["cost"] == pytest.approx(cert["cost"], rel=1e-12)
     out = subprocess.run([RDV, "certify", str(log), "--json", "-"], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
