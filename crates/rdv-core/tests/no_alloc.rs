@@ -1,5 +1,9 @@
 //! Once the workspace exists, `solve` allocates nothing (issue 3): a
 //! counting global allocator sees zero allocations during the solve.
+//!
+//! Only the solving thread is counted: the test harness's own threads may
+//! allocate at any time (a CI run saw 4 allocations that were not the
+//! solver's, which allocates through no path: rdv-core has no `alloc`).
 
 #![allow(clippy::expect_used)]
 
@@ -7,15 +11,27 @@ use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, Workspace};
 use rdv_core::scenario::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // const-initialised, no destructor: safe to read inside the allocator
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(Cell::get) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwards to the system allocator with the caller's layout.
         unsafe { System.alloc(layout) }
     }
@@ -24,7 +40,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwards to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -46,7 +62,9 @@ fn solve_allocates_nothing() {
             ..Settings::default()
         };
         let before = ALLOCATIONS.load(Ordering::SeqCst);
+        COUNTED.with(|c| c.set(true));
         let out = solve(&p, &settings, &mut ws, &mut Silent);
+        COUNTED.with(|c| c.set(false));
         let after = ALLOCATIONS.load(Ordering::SeqCst);
         assert!(
             matches!(out.status, Status::Converged | Status::IterationLimit),
