@@ -7,7 +7,9 @@
 //! (no barrier weights, no costates): it can check PRONTO's output, the
 //! [`polish`](crate::polish)ed one, or a trajectory read from a log.
 
-use crate::nlp::{add_transpose_product, Derivatives, Entry, Nlp, Trajectory, Values};
+use crate::nlp::{
+    active_rows, max_abs, stationarity_terms, Derivatives, Entry, Nlp, Trajectory, Values,
+};
 use crate::qp::solve_qp;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
@@ -296,13 +298,7 @@ pub fn certify_nlp(nlp: &Nlp, trajectory: &Trajectory, options: &CertifyOptions)
         return cert;
     }
     let d = nlp.derivatives(trajectory);
-    let active: Vec<usize> = values
-        .constraints
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| **c >= -options.active_tolerance)
-        .map(|(i, _)| i)
-        .collect();
+    let active = active_rows(&values, options.active_tolerance);
     match fit_multipliers(nlp, &d, &active) {
         Err(why) => cert.reasons.push(format!("multiplier fit failed: {why}")),
         Ok(y) => {
@@ -484,13 +480,7 @@ fn stationarity(
     y: &Multipliers,
     active: &[usize],
 ) -> Stationarity {
-    let n = nlp.variables();
-    let r = nlp.lagrangian_gradient(d, &y.dynamics, &y.constraints);
-    let mut eq_term = vec![0.0; n];
-    add_transpose_product(&mut eq_term, &d.dynamics_jacobian, &y.dynamics);
-    let mut in_term = vec![0.0; n];
-    add_transpose_product(&mut in_term, &d.constraint_jacobian, &y.constraints);
-    let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (r, scale) = stationarity_terms(d, &y.dynamics, &y.constraints);
     let (worst, residual) = r.iter().enumerate().fold((0, 0.0f64), |(wi, wv), (i, v)| {
         if v.abs() > wv {
             (i, v.abs())
@@ -498,7 +488,6 @@ fn stationarity(
             (wi, wv)
         }
     });
-    let scale = amax(&d.gradient).max(amax(&eq_term)).max(amax(&in_term));
     let largest = active
         .iter()
         .filter_map(|&i| y.constraints.get(i))
@@ -717,7 +706,6 @@ pub fn inertia(dim: usize, upper: &[Entry], zero_pivot: f64) -> Result<Inertia, 
     let xv: Vec<f64> = (0..dim).map(|i| x[(i, 0)]).collect();
     let mx = symmetric_product(dim, upper, &xv);
     // normwise backward error |M x - b| / (|M| |x| + |b|) (infinity norms)
-    let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let row_sums = symmetric_product(
         dim,
         &upper
@@ -727,7 +715,8 @@ pub fn inertia(dim: usize, upper: &[Entry], zero_pivot: f64) -> Result<Inertia, 
         &ones,
     );
     let r: Vec<f64> = mx.iter().zip(&b).map(|(p, q)| p - q).collect();
-    let backward = amax(&r) / (amax(&row_sums) * amax(&xv) + amax(&b)).max(f64::MIN_POSITIVE);
+    let backward =
+        max_abs(&r) / (max_abs(&row_sums) * max_abs(&xv) + max_abs(&b)).max(f64::MIN_POSITIVE);
     let accurate = backward <= BACKWARD_ERROR_LIMIT; // false for NaN
     if !accurate {
         return Err(format!(

@@ -388,6 +388,44 @@ impl<'p> Nlp<'p> {
     }
 }
 
+/// The gradient of the Lagrangian and the size of the terms that cancel in
+/// it: the largest of `max |grad J|`, `max |J_eq^T y_eq|`, `max |J_in^T y_in|`
+/// (the scale a relative stationarity residual is measured against).
+pub fn stationarity_terms(d: &Derivatives, y_eq: &[f64], y_in: &[f64]) -> (Vec<f64>, f64) {
+    let n = d.gradient.len();
+    let mut eq_term = vec![0.0; n];
+    add_transpose_product(&mut eq_term, &d.dynamics_jacobian, y_eq);
+    let mut in_term = vec![0.0; n];
+    add_transpose_product(&mut in_term, &d.constraint_jacobian, y_in);
+    let scale = max_abs(&d.gradient)
+        .max(max_abs(&eq_term))
+        .max(max_abs(&in_term));
+    let r = d
+        .gradient
+        .iter()
+        .zip(&eq_term)
+        .zip(&in_term)
+        .map(|((g, e), i)| g + e + i)
+        .collect();
+    (r, scale)
+}
+
+/// `max |v_i|` (0 for an empty `v`).
+pub fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// The inequality rows with `c >= -tolerance`: those that may carry a multiplier.
+pub fn active_rows(values: &Values, tolerance: f64) -> Vec<usize> {
+    values
+        .constraints
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c >= -tolerance)
+        .map(|(i, _)| i)
+        .collect()
+}
+
 /// `out += M^T y` for a sparse `M` given by entries.
 pub fn add_transpose_product(out: &mut [f64], m: &[Entry], y: &[f64]) {
     for &(r, c, v) in m {

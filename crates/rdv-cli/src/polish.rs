@@ -9,7 +9,7 @@
 //! takes an Armijo step on the l1 merit `J + mu (|h|_1 + |c^+|_1)`.
 
 use crate::certify::{fit_multipliers, moved_bounds, MovedBound};
-use crate::nlp::{Nlp, Trajectory, Values};
+use crate::nlp::{active_rows, max_abs, stationarity_terms, Nlp, Trajectory, Values};
 use crate::qp::solve_qp_full;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
@@ -157,15 +157,9 @@ pub fn polish(
     let mut t = start.clone();
     let mut values = nlp.values(&t);
     let cost_before = values.cost;
-    let d0 = nlp.derivatives(&t);
-    let loose: Vec<usize> = values
-        .constraints
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| **c >= -options.initial_active_tolerance)
-        .map(|(i, _)| i)
-        .collect();
-    let (mut y_eq, mut y_in) = match fit_multipliers(&nlp, &d0, &loose) {
+    let mut d = nlp.derivatives(&t);
+    let loose = active_rows(&values, options.initial_active_tolerance);
+    let (mut y_eq, mut y_in) = match fit_multipliers(&nlp, &d, &loose) {
         Ok(y) => (y.dynamics, y.constraints),
         Err(_) => (vec![0.0; nlp.equalities()], vec![0.0; nlp.rows.len()]),
     };
@@ -177,7 +171,6 @@ pub fn polish(
             status = PolishStatus::TimeLimit;
             break;
         }
-        let d = nlp.derivatives(&t);
         let qp_clock = Instant::now();
         let qp = build_qp(&nlp, &t, &values, &d, &y_eq, &y_in, options.hessian_floor);
         let (p, z) = match solve_qp_full(&qp.p, &d.gradient, &qp.a, &qp.b, &qp.cones) {
@@ -191,22 +184,15 @@ pub fn polish(
         let me = nlp.equalities();
         let z_eq = z.get(..me).map(<[f64]>::to_vec).unwrap_or_default();
         let z_in = z.get(me..).map(<[f64]>::to_vec).unwrap_or_default();
-        let step = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let step = max_abs(&p);
         let infeasibility = infeasibility(&values);
         let predicted = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>();
         // a step too small to matter, or one that can no longer change the
         // cost beyond round-off on a feasible point
         // or a point already stationary with the QP's multipliers
         let kkt = {
-            let r = nlp.lagrangian_gradient(&d, &z_eq, &z_in);
-            let zero_y = vec![0.0; z_in.len()];
-            let eq = nlp.lagrangian_gradient(&d, &z_eq, &zero_y);
-            let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            // relative to the terms that cancel: grad J, J_eq^T z_eq, J_in^T z_in
-            let terms = amax(&d.gradient).max(amax(&eq)).max(amax(
-                &r.iter().zip(&eq).map(|(a, b)| a - b).collect::<Vec<_>>(),
-            ));
-            amax(&r) <= options.stationarity_tolerance * terms.max(f64::MIN_POSITIVE)
+            let (r, terms) = stationarity_terms(&d, &z_eq, &z_in);
+            max_abs(&r) <= options.stationarity_tolerance * terms.max(f64::MIN_POSITIVE)
         };
         let negligible = (kkt
             || predicted.abs() <= options.cost_tolerance * (1.0 + values.cost.abs()))
@@ -223,7 +209,7 @@ pub fn polish(
             status = PolishStatus::Converged;
             break;
         }
-        let ymax = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let ymax = max_abs(&z);
         mu = mu.max(2.0 * ymax + 1e-6);
         let merit0 = merit(&values, mu);
         let slope = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>()
@@ -279,6 +265,7 @@ pub fn polish(
         w = nw;
         t = nt;
         values = nv;
+        d = nlp.derivatives(&t);
         for (y, z) in y_eq.iter_mut().zip(&z_eq) {
             *y += alpha * (z - *y);
         }
