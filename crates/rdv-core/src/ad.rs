@@ -66,12 +66,35 @@ pub trait Scalar:
     fn sq(self) -> Self {
         self * self
     }
+    /// `f(args)` with its derivatives by the chain rule through `f`'s own
+    /// derivatives in its `M` arguments (see [`Kernel`]).
+    fn through<const M: usize, const K: usize>(f: &impl Kernel<M, K>, args: [Self; M])
+        -> [Self; K];
+}
+
+/// A function of `M` arguments with `K` results, written once, generic over
+/// the scalar, that [`Scalar::through`] differentiates in its own
+/// `M`-dimensional argument space before chaining the result into the
+/// caller's variables (preaccumulation). A kernel of few arguments, such as
+/// the wind triangle's three, inside a function of many variables then costs
+/// about what it costs with `M` variables instead of all of them; the
+/// derivatives are the same, exact to round-off.
+pub trait Kernel<const M: usize, const K: usize> {
+    /// The function.
+    fn eval<S: Scalar>(&self, args: [S; M]) -> [S; K];
 }
 
 impl Scalar for f64 {
     #[inline]
     fn cst(v: f64) -> Self {
         v
+    }
+    #[inline]
+    fn through<const M: usize, const K: usize>(
+        f: &impl Kernel<M, K>,
+        args: [Self; M],
+    ) -> [Self; K] {
+        f.eval(args)
     }
     #[inline]
     fn re(&self) -> f64 {
@@ -132,6 +155,23 @@ impl<const N: usize> Scalar for Dual<N> {
     #[inline]
     fn cst(v: f64) -> Self {
         Self { v, g: [0.0; N] }
+    }
+    fn through<const M: usize, const K: usize>(
+        f: &impl Kernel<M, K>,
+        args: [Self; M],
+    ) -> [Self; K] {
+        let inner: [Dual<M>; K] = f.eval(core::array::from_fn(|m| Dual::var(args[m].v, m)));
+        inner.map(|fk| {
+            let mut out = Self::cst(fk.v);
+            for (d, arg) in fk.g.iter().zip(args.iter()) {
+                if *d != 0.0 {
+                    for (o, a) in out.g.iter_mut().zip(arg.g.iter()) {
+                        *o += d * a;
+                    }
+                }
+            }
+            out
+        })
     }
     #[inline]
     fn re(&self) -> f64 {
@@ -268,6 +308,46 @@ impl<const N: usize> Scalar for Dual2<N> {
             g: [0.0; N],
             h: [[0.0; N]; N],
         }
+    }
+    fn through<const M: usize, const K: usize>(
+        f: &impl Kernel<M, K>,
+        args: [Self; M],
+    ) -> [Self; K] {
+        let inner: [Dual2<M>; K] = f.eval(core::array::from_fn(|m| Dual2::var(args[m].v, m)));
+        inner.map(|fk| {
+            // f_y = sum_m f_m y_m,  f_yy = sum_m f_m y_m'' + sum_ml f_ml y_m' y_l'^T
+            let mut out = Self::cst(fk.v);
+            for m in 0..M {
+                let (d, arg) = (fk.g[m], &args[m]);
+                if d != 0.0 {
+                    for i in 0..N {
+                        out.g[i] += d * arg.g[i];
+                        for j in i..N {
+                            out.h[i][j] += d * arg.h[i][j];
+                        }
+                    }
+                }
+                // t = sum_l f_ml y_l'
+                let mut t = [0.0; N];
+                for (l, other) in args.iter().enumerate() {
+                    let c = fk.hess(m, l);
+                    if c != 0.0 {
+                        for (tj, gj) in t.iter_mut().zip(other.g.iter()) {
+                            *tj += c * gj;
+                        }
+                    }
+                }
+                for i in 0..N {
+                    let gi = arg.g[i];
+                    if gi != 0.0 {
+                        for j in i..N {
+                            out.h[i][j] += gi * t[j];
+                        }
+                    }
+                }
+            }
+            out
+        })
     }
     #[inline]
     fn re(&self) -> f64 {
@@ -413,5 +493,61 @@ mod tests {
         }
         let g1 = gx(x0, y0);
         assert_eq!(g1, d.g);
+    }
+
+    /// Two results of three arguments, nonlinear in all of them.
+    struct Test;
+    impl Kernel<3, 2> for Test {
+        fn eval<S: Scalar>(&self, [a, b, c]: [S; 3]) -> [S; 2] {
+            [
+                (a * b).sin() + c.sq() / (b + 3.0),
+                (a.sq() + c * b + 2.0).sqrt(),
+            ]
+        }
+    }
+
+    /// The kernel's arguments as nonlinear functions of four variables, so
+    /// that they carry gradients and Hessians of their own.
+    fn args<S: Scalar>(y: [S; 4]) -> [S; 3] {
+        [
+            y[0] * y[1] + y[2].sin(),
+            y[1].sq() - y[3],
+            (y[0] + y[3]).cos() * y[2],
+        ]
+    }
+
+    #[test]
+    fn through_a_kernel_equals_differentiating_straight_through_it() {
+        let y0 = [0.3, -0.7, 1.1, 0.4];
+        let direct = Test.eval(args(core::array::from_fn(|i| Dual2::<4>::var(y0[i], i))));
+        let chained = Dual2::through(
+            &Test,
+            args(core::array::from_fn(|i| Dual2::<4>::var(y0[i], i))),
+        );
+        let first = Dual::through(
+            &Test,
+            args(core::array::from_fn(|i| Dual::<4>::var(y0[i], i))),
+        );
+        let value = f64::through(&Test, args(y0));
+        for k in 0..2 {
+            assert_eq!(value[k], direct[k].v);
+            assert!((chained[k].v - direct[k].v).abs() < 1e-15);
+            for i in 0..4 {
+                assert!(
+                    (chained[k].g[i] - direct[k].g[i]).abs() < 1e-14,
+                    "g {k} {i}"
+                );
+                assert!((first[k].g[i] - direct[k].g[i]).abs() < 1e-14, "g1 {k} {i}");
+                for j in 0..4 {
+                    let (a, b) = (chained[k].hess(i, j), direct[k].hess(i, j));
+                    assert!(
+                        (a - b).abs() < 1e-13 * (1.0 + b.abs()),
+                        "h {k} {i} {j}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+        // and the chain rule is not vacuous here: the Hessians are dense
+        assert!((0..4).all(|i| (0..4).all(|j| direct[0].hess(i, j) != 0.0)));
     }
 }

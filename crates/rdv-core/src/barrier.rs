@@ -8,17 +8,27 @@ use crate::ad::Scalar;
 /// (defined for infeasible points). `delta <= 0` gives the pure log barrier
 /// (`+inf` at and below zero).
 pub fn relaxed_log(z: f64, delta: f64) -> (f64, f64, f64) {
-    if z > delta {
-        (-libm::log(z), -1.0 / z, 1.0 / (z * z))
+    let (d1, d2) = relaxed_log_slopes(z, delta);
+    let value = if z > delta {
+        -libm::log(z)
     } else if delta > 0.0 {
         let r = (z - 2.0 * delta) / delta;
-        (
-            0.5 * (r * r - 1.0) - libm::log(delta),
-            r / delta,
-            1.0 / (delta * delta),
-        )
+        0.5 * (r * r - 1.0) - libm::log(delta)
     } else {
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY)
+        f64::INFINITY
+    };
+    (value, d1, d2)
+}
+
+/// The first two derivatives of [`relaxed_log`] alone (no logarithm: the
+/// search direction needs only these).
+pub fn relaxed_log_slopes(z: f64, delta: f64) -> (f64, f64) {
+    if z > delta {
+        (-1.0 / z, 1.0 / (z * z))
+    } else if delta > 0.0 {
+        ((z - 2.0 * delta) / (delta * delta), 1.0 / (delta * delta))
+    } else {
+        (f64::NEG_INFINITY, f64::INFINITY)
     }
 }
 

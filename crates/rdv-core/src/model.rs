@@ -2,7 +2,7 @@
 //! the solver uses), the inertial UAV (SPEC 2) and UGV (SPEC 3) models it is
 //! tested against, and the maps between the two coordinate sets.
 
-use crate::ad::Scalar;
+use crate::ad::{Kernel, Scalar};
 use crate::params::Uav;
 use crate::path::Path;
 use crate::wind::{air_data, Wind};
@@ -90,16 +90,31 @@ pub fn uav_rates<S: Scalar>(
     thrust: S,
     cl: S,
 ) -> (S, S, S) {
-    let air = air_data(v, chi, gamma, wind);
-    let (lift, drag) = lift_drag(uav, air.airspeed, cl);
-    let g = uav.gravity;
-    let m = uav.mass;
-    let (sin_gamma, cos_gamma) = gamma.sin_cos();
-    let (sin_phi, cos_phi) = phi.sin_cos();
-    let dv = (thrust - drag) / m - sin_gamma * g;
-    let dgamma = (lift * cos_phi / m - cos_gamma * g) / v;
-    let dchi = lift * sin_phi * air.crab.cos() / (v * cos_gamma * m);
+    let [dv, dgamma, dchi] = S::through(&PointMass { uav, wind }, [v, gamma, chi, phi, thrust, cl]);
     (dv, dgamma, dchi)
+}
+
+/// [`uav_rates`] as a [`Kernel`] of its six arguments: the error dynamics
+/// call it with derivatives in all 13 states and inputs, of which it sees six.
+struct PointMass<'a> {
+    uav: &'a Uav,
+    wind: &'a Wind,
+}
+
+impl Kernel<6, 3> for PointMass<'_> {
+    fn eval<S: Scalar>(&self, [v, gamma, chi, phi, thrust, cl]: [S; 6]) -> [S; 3] {
+        let uav = self.uav;
+        let air = air_data(v, chi, gamma, self.wind);
+        let (lift, drag) = lift_drag(uav, air.airspeed, cl);
+        let g = uav.gravity;
+        let m = uav.mass;
+        let (sin_gamma, cos_gamma) = gamma.sin_cos();
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        let dv = (thrust - drag) / m - sin_gamma * g;
+        let dgamma = (lift * cos_phi / m - cos_gamma * g) / v;
+        let dchi = lift * sin_phi * air.crab.cos() / (v * cos_gamma * m);
+        [dv, dgamma, dchi]
+    }
 }
 
 impl Model {

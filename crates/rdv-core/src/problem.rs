@@ -4,10 +4,10 @@
 //! solver.
 
 use crate::ad::{Dual, Dual2, Scalar};
-use crate::barrier::{relaxed_log, reshape};
-use crate::constraints::{scaled, CONSTRAINTS, NC};
+use crate::barrier::{relaxed_log, relaxed_log_slopes, reshape};
+use crate::constraints::{scaled, ConstraintInfo, CONSTRAINTS, NC};
 use crate::desired::{desired, Descent};
-use crate::model::{Model, UavState, NU, NX, NXU};
+use crate::model::{input, state, Model, UavState, NU, NX, NXU};
 use crate::params::Limits;
 use crate::rk4::{HessXU, Input, State};
 use crate::scenario::{Horizon, Scenario, Weights};
@@ -282,6 +282,23 @@ pub struct Problem {
     pub x0: State,
 }
 
+/// The stacked `(x, u)` coordinates the margins depend on nonlinearly; the
+/// others (roll, thrust, roll rate) enter every margin linearly (tested
+/// against second-order duals in all 13 directions).
+const MARGINS_NONLINEAR: [usize; 10] = [
+    state::EX,
+    state::EY,
+    state::EZ,
+    state::EV,
+    state::EGAMMA,
+    state::ECHI,
+    state::VG,
+    state::SG,
+    NX + input::LIFT,
+    NX + input::ACCEL,
+];
+const NLM: usize = MARGINS_NONLINEAR.len();
+
 /// Which knot a cost term belongs to (SPEC 5, 9): which constraints apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KnotKind {
@@ -328,6 +345,18 @@ pub struct StageParams {
 }
 
 impl StageParams {
+    /// Barrier's first two derivatives in the margin `z` of constraint `j`
+    /// under violation mask `mask`, weight included (as [`Self::evaluate`]).
+    pub fn slopes(&self, j: usize, mask: u32, z: f64) -> (f64, f64) {
+        if mask & (1 << j) != 0 {
+            let (_, d1, d2) = crate::barrier::elastic(z, self.eps, self.rho);
+            (d1, d2)
+        } else {
+            let (d1, d2) = relaxed_log_slopes(z, self.delta);
+            (self.eps * d1, self.eps * d2)
+        }
+    }
+
     /// Barrier value and first two derivatives in the margin `z` of
     /// constraint `j` under violation mask `mask`, weight included.
     pub fn evaluate(&self, j: usize, mask: u32, z: f64) -> (f64, f64, f64) {
@@ -349,6 +378,17 @@ pub struct Relaxation {
     pub mask: u32,
     /// Scaled bound shifts (0: the constraint as stated).
     pub shift: [f64; NC],
+}
+
+/// The margin `z = -(c - shift)` of a scaled constraint value `c`,
+/// reshaped where `info` says so (SPEC 9, step 6).
+fn margin<S: Scalar>(c: S, shift: f64, info: &ConstraintInfo, kappa: f64) -> S {
+    let z = -(c - shift);
+    if info.reshape {
+        reshape(z, kappa)
+    } else {
+        z
+    }
 }
 
 impl Problem {
@@ -468,12 +508,32 @@ impl Problem {
         core::array::from_fn(|j| {
             let info = CONSTRAINTS[j];
             if kind.applies(info.involves_input) {
-                let z = -(c[j] - shift[j]);
-                Some(if info.reshape { reshape(z, kappa) } else { z })
+                Some(margin(c[j], shift[j], &info, kappa))
             } else {
                 None
             }
         })
+    }
+
+    /// `sum_j w_j z_j` over the margins (as [`Self::margins`]) with
+    /// weight `w_j`; a zero weight leaves its margin out (use it for the
+    /// constraints that do not apply at the knot).
+    pub fn weighted_margins<S: Scalar>(
+        &self,
+        x: &[S; NX],
+        u: &[S; NU],
+        kappa: f64,
+        shift: &[f64; NC],
+        weights: &[f64; NC],
+    ) -> S {
+        let c = scaled(&self.model, &self.limits, x, u);
+        let mut acc = S::cst(0.0);
+        for (((cj, info), s), w) in c.iter().zip(CONSTRAINTS.iter()).zip(shift).zip(weights) {
+            if *w != 0.0 {
+                acc = acc + margin(*cj, *s, info, kappa) * *w;
+            }
+        }
+        acc
     }
 
     /// Barrier term `dt sum_j eps_j beta_delta_j(z_j)` at a knot, generic.
@@ -536,45 +596,50 @@ impl Problem {
                 }
             }
         }
-        // barrier: dt (beta' grad z + beta'' grad z grad z^T + beta' hess z)
-        let mut add = |j: usize, zv: f64, zg: &[f64; NXU], zh: Option<&[[f64; NXU]; NXU]>| {
-            let (_, d1, d2) = b.evaluate(j, rel.mask, zv);
-            for r in 0..NXU {
-                g[r] += self.dt * d1 * zg[r];
-                match zh {
-                    Some(zh) => {
-                        for c in r..NXU {
-                            h[(r, c)] += self.dt * (d2 * zg[r] * zg[c] + d1 * zh[r][c]);
-                        }
+        // barrier: dt (beta' grad z + beta'' grad z grad z^T + beta' hess z);
+        // first-order duals give the first two terms
+        let xs: [Dual<NXU>; NX] = core::array::from_fn(|i| Dual::var(x[i], i));
+        let us: [Dual<NXU>; NU] = core::array::from_fn(|i| Dual::var(u[i], NX + i));
+        let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
+        let mut slopes = [0.0; NC];
+        for ((j, z), slope) in margins.iter().enumerate().zip(slopes.iter_mut()) {
+            let Some(z) = z else { continue };
+            let (d1, d2) = b.slopes(j, rel.mask, z.v);
+            *slope = self.dt * d1;
+            for (r, zr) in z.g.iter().enumerate() {
+                g[r] += self.dt * d1 * zr;
+                // most margins depend on one or two coordinates
+                if *zr != 0.0 {
+                    let s = self.dt * d2 * zr;
+                    for c in r..NXU {
+                        h[(r, c)] += s * z.g[c];
                     }
-                    // most margins depend on one or two coordinates
-                    None if zg[r] != 0.0 => {
-                        let s = self.dt * d2 * zg[r];
-                        for c in r..NXU {
-                            h[(r, c)] += s * zg[c];
-                        }
-                    }
-                    None => {}
                 }
             }
-        };
-        if gauss_newton {
-            // first-order duals suffice: the margins' curvature is dropped
-            let xs: [Dual<NXU>; NX] = core::array::from_fn(|i| Dual::var(x[i], i));
-            let us: [Dual<NXU>; NU] = core::array::from_fn(|i| Dual::var(u[i], NX + i));
-            let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
-            for (j, z) in margins.iter().enumerate() {
-                if let Some(z) = z {
-                    add(j, z.v, &z.g, None);
+        }
+        if !gauss_newton {
+            // the margins' curvature, sum_j dt beta'_j hess z_j: the Hessian
+            // of one weighted sum, over the coordinates the margins are
+            // nonlinear in (second-order duals in 10 directions, not 13)
+            let mut xs = [Dual2::<NLM>::cst(0.0); NX];
+            let mut us = [Dual2::<NLM>::cst(0.0); NU];
+            for (i, v) in xs.iter_mut().enumerate() {
+                *v = Dual2::cst(x[i]);
+            }
+            for (i, v) in us.iter_mut().enumerate() {
+                *v = Dual2::cst(u[i]);
+            }
+            for (m, &idx) in MARGINS_NONLINEAR.iter().enumerate() {
+                if let Some(v) = xs.get_mut(idx) {
+                    *v = Dual2::var(x[idx], m);
+                } else if let Some(v) = us.get_mut(idx - NX) {
+                    *v = Dual2::var(u[idx - NX], m);
                 }
             }
-        } else {
-            let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
-            let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
-            let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
-            for (j, z) in margins.iter().enumerate() {
-                if let Some(z) = z {
-                    add(j, z.v, &z.g, Some(&z.h));
+            let curvature = self.weighted_margins(&xs, &us, b.kappa, &rel.shift, &slopes);
+            for (m, &r) in MARGINS_NONLINEAR.iter().enumerate() {
+                for (n, &c) in MARGINS_NONLINEAR.iter().enumerate().skip(m) {
+                    h[(r, c)] += curvature.hess(m, n);
                 }
             }
         }
@@ -584,5 +649,84 @@ impl Problem {
             }
         }
         (g, h)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::indexing_slicing, clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// The knot cost's gradient and exact Hessian (margins' curvature over
+    /// [`MARGINS_NONLINEAR`] only) equal second-order duals in all 13
+    /// directions through the whole knot cost, at points through turn90's
+    /// turn, at every knot kind, with elastic and shifted constraints: the
+    /// coordinates left out really enter every margin linearly.
+    #[test]
+    fn knot_cost_derivatives_equal_full_second_order_duals() {
+        let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
+        let mut seed = 7u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for trial in 0..60 {
+            let x = State::from([
+                uniform(-20.0, 20.0),
+                uniform(-10.0, 10.0),
+                uniform(-40.0, -0.5),
+                uniform(-2.0, 3.0),
+                uniform(-0.2, 0.2),
+                uniform(-0.3, 0.3),
+                uniform(-0.5, 0.5),
+                uniform(8.0, 14.0),
+                uniform(1150.0, 1300.0),
+            ]);
+            let u = Input::from([
+                uniform(-0.5, 3.0),
+                uniform(-0.4, 0.4),
+                uniform(0.1, 1.2),
+                uniform(-1.5, 1.5),
+            ]);
+            let (xd, ud) = p.desired(80.0);
+            let kind = [KnotKind::First, KnotKind::Interior, KnotKind::Terminal][trial % 3];
+            let sp = StageParams {
+                eps: uniform(1e-4, 1.0),
+                delta: uniform(1e-3, 0.5),
+                kappa: 1.0,
+                rho: 20.0,
+                tracking_scale: uniform(1e-3, 1.0),
+            };
+            let mut rel = Relaxation::default();
+            if trial % 2 == 1 {
+                rel.mask = 0b1_0000_0000_0000_0011;
+                rel.shift[1] = 0.3;
+                rel.shift[16] = 0.1;
+            }
+            let (g, h) = p.cost_derivatives(kind, &x, &u, &xd, &ud, &sp, &rel, false);
+            let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+            let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+            let full = p.tracking(kind, &xs, &us, &xd, &ud) * sp.tracking_scale
+                + p.barrier(kind, &xs, &us, &sp, &rel);
+            let scale = h.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for r in 0..NXU {
+                assert!(
+                    (g[r] - full.g[r]).abs() <= 1e-10 * (1.0 + full.g[r].abs()),
+                    "trial {trial} gradient {r}: {} vs {}",
+                    g[r],
+                    full.g[r]
+                );
+                for c in 0..NXU {
+                    let (a, b) = (h[(r, c)], full.hess(r, c));
+                    assert!(
+                        (a - b).abs() <= 1e-11 * scale,
+                        "trial {trial} Hessian ({r}, {c}): {a} vs {b}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -571,7 +571,9 @@ impl Pronto<'_, '_, '_> {
             pm = 0.5 * (pm + pm.transpose());
             pv = qx - qux.transpose() * k_ff;
             // closed-loop costate of the projection (SPEC 9, step 2)
-            lambda = (a - b * kn.k_reg).transpose() * lambda + gx - kn.k_reg.transpose() * gu;
+            // (A - B K)^T lambda + gx - K^T gu without forming A - B K
+            lambda =
+                a.transpose() * lambda + gx - kn.k_reg.transpose() * (b.transpose() * lambda + gu);
             if !(finite_state(&lambda) && finite_state(&pv) && pm.iter().all(|v| v.is_finite())) {
                 return Direction::Failed(k);
             }

@@ -4,7 +4,7 @@
 //!
 //! Frame: North-East-Down. Ground velocity = air velocity + wind.
 
-use crate::ad::Scalar;
+use crate::ad::{Kernel, Scalar};
 
 /// Constant wind velocity in the inertial NED frame \[m/s\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -40,19 +40,30 @@ pub struct AirData<S> {
 /// Solves the wind triangle (SPEC 2) for ground speed `v` \[m/s\], course
 /// `chi` \[rad\] and flight path angle `gamma` \[rad\] in wind `w`.
 pub fn air_data<S: Scalar>(v: S, chi: S, gamma: S, w: &Wind) -> AirData<S> {
-    let (sc, cc) = chi.sin_cos();
-    let (sg, cg) = gamma.sin_cos();
-    let along = cc * cg * w.north + sc * cg * w.east - sg * w.down;
-    let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
-    let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
-    let flight_path = ((v * sg + w.down) / airspeed).asin();
-    let cross = (sc * -w.north + cc * w.east) / (airspeed * flight_path.cos());
-    let crab = cross.asin();
+    let [airspeed, flight_path, crab] = S::through(&WindTriangle(w), [v, chi, gamma]);
     AirData {
         airspeed,
         flight_path,
         heading: chi - crab,
         crab,
+    }
+}
+
+/// The wind triangle as a [`Kernel`] of `(v, chi, gamma)`: airspeed,
+/// air-mass flight path angle, crab angle.
+struct WindTriangle<'a>(&'a Wind);
+
+impl Kernel<3, 3> for WindTriangle<'_> {
+    fn eval<S: Scalar>(&self, [v, chi, gamma]: [S; 3]) -> [S; 3] {
+        let w = self.0;
+        let (sc, cc) = chi.sin_cos();
+        let (sg, cg) = gamma.sin_cos();
+        let along = cc * cg * w.north + sc * cg * w.east - sg * w.down;
+        let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
+        let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
+        let flight_path = ((v * sg + w.down) / airspeed).asin();
+        let cross = (sc * -w.north + cc * w.east) / (airspeed * flight_path.cos());
+        [airspeed, flight_path, cross.asin()]
     }
 }
 
