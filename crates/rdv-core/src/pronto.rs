@@ -415,8 +415,10 @@ fn knot_kind(k: usize, n: usize) -> KnotKind {
     }
 }
 
-fn finite_state(v: &State) -> bool {
-    v.iter().all(|e| e.is_finite())
+/// Whether every entry of a matrix or vector is finite (over its storage
+/// slice: nalgebra's element iterator is several times slower).
+fn finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
+    m.as_slice().iter().all(|e| e.is_finite())
 }
 
 /// Objective and merit of a continuation stage.
@@ -466,7 +468,7 @@ impl Pronto<'_, '_, '_> {
         }
         for (k, kn) in self.knots.iter_mut().enumerate().take(n) {
             let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
-            if !(a.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite())) {
+            if !(finite(&a) && finite(&b)) {
                 return Err(k);
             }
             kn.a = a;
@@ -503,7 +505,7 @@ impl Pronto<'_, '_, '_> {
             let acl = kn.a - kn.b * gain;
             pm = q + kn.a.transpose() * pm * acl;
             pm = 0.5 * (pm + pm.transpose());
-            if !pm.iter().all(|v| v.is_finite()) {
+            if !finite(&pm) {
                 return Err(k);
             }
             kn.k_reg = gain;
@@ -574,7 +576,7 @@ impl Pronto<'_, '_, '_> {
             // (A - B K)^T lambda + gx - K^T gu without forming A - B K
             lambda =
                 a.transpose() * lambda + gx - kn.k_reg.transpose() * (b.transpose() * lambda + gu);
-            if !(finite_state(&lambda) && finite_state(&pv) && pm.iter().all(|v| v.is_finite())) {
+            if !(finite(&lambda) && finite(&pv) && finite(&pm)) {
                 return Direction::Failed(k);
             }
             kn.k_lq = k_lq;
@@ -619,7 +621,7 @@ impl Pronto<'_, '_, '_> {
             let u = mu - kn.k_reg * (x - alpha);
             kn.ut = u;
             x = step(&p.model, &x, &u, p.dt);
-            if !finite_state(&x) {
+            if !finite(&x) {
                 return false;
             }
         }
