@@ -54,6 +54,7 @@ fn bench(c: &mut Criterion) {
                     &ud,
                     &sp,
                     &rel,
+                    None,
                     gauss_newton,
                 )
             })

@@ -562,7 +562,9 @@ impl Problem {
     /// Gradient and Hessian over `(x, u)` of the knot's total cost (scaled
     /// tracking plus barrier). With `gauss_newton`, the barrier Hessian keeps only
     /// `beta'' grad z grad z^T` (positive semidefinite), the first-order
-    /// direction of SPEC 9 step 3.
+    /// direction of SPEC 9 step 3. With `duals`, the curvature of a
+    /// log-branch margin is `lambda_j / z_j` (primal-dual, see
+    /// [`crate::pronto`]) instead of `eps / z_j^2`.
     pub fn cost_derivatives(
         &self,
         kind: KnotKind,
@@ -572,6 +574,7 @@ impl Problem {
         ud: &Input,
         b: &StageParams,
         rel: &Relaxation,
+        duals: Option<&[f64; NC]>,
         gauss_newton: bool,
     ) -> ([f64; NXU], HessXU) {
         let w = &self.weights;
@@ -604,7 +607,12 @@ impl Problem {
         let mut slopes = [0.0; NC];
         for ((j, z), slope) in margins.iter().enumerate().zip(slopes.iter_mut()) {
             let Some(z) = z else { continue };
-            let (d1, d2) = b.slopes(j, rel.mask, z.v);
+            let (d1, mut d2) = b.slopes(j, rel.mask, z.v);
+            if let Some(l) = duals.and_then(|d| d.get(j)) {
+                if rel.mask & (1 << j) == 0 && z.v > b.delta && *l > 0.0 {
+                    d2 = l / z.v;
+                }
+            }
             *slope = self.dt * d1;
             for (r, zr) in z.g.iter().enumerate() {
                 g[r] += self.dt * d1 * zr;
@@ -706,7 +714,7 @@ mod tests {
                 rel.shift[1] = 0.3;
                 rel.shift[16] = 0.1;
             }
-            let (g, h) = p.cost_derivatives(kind, &x, &u, &xd, &ud, &sp, &rel, false);
+            let (g, h) = p.cost_derivatives(kind, &x, &u, &xd, &ud, &sp, &rel, None, false);
             let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
             let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
             let full = p.tracking(kind, &xs, &us, &xd, &ud) * sp.tracking_scale

@@ -48,7 +48,9 @@ pub struct Settings {
     /// `tolerance * max(1, |h|)`.
     pub tolerance: f64,
     /// The same, for the intermediate stages (they only need to bring the
-    /// trajectory near the next stage's solution).
+    /// trajectory near the next stage's solution; 3e-2 measured 2 to 4
+    /// iterations fewer than 1e-2 on straight at k_aggr 0 to 0.5, the same
+    /// elsewhere).
     pub stage_tolerance: f64,
     /// The same, for every stage of the feasibility phase (its result sets
     /// how far the forced constraints' bounds move), and for an
@@ -109,7 +111,7 @@ impl Default for Settings {
             max_iterations: 3000,
             max_time: f64::INFINITY,
             tolerance: 1e-10,
-            stage_tolerance: 1e-2,
+            stage_tolerance: 3e-2,
             feasibility_tolerance: 1e-6,
             armijo_c: 0.4,
             armijo_beta: 0.7,
@@ -249,6 +251,7 @@ pub struct Knot {
     xt: State,
     ut: Input,
     rel: Relaxation,
+    duals: [f64; NC],
 }
 
 impl Default for Knot {
@@ -270,6 +273,7 @@ impl Default for Knot {
             xt: State::zeros(),
             ut: Input::zeros(),
             rel: Relaxation::default(),
+            duals: [0.0; NC],
         }
     }
 }
@@ -515,7 +519,7 @@ impl Pronto<'_, '_, '_> {
 
     /// Search direction by the backward Riccati sweep and forward pass
     /// (SPEC 9, steps 2-3) with the second derivatives `curvature` names.
-    fn direction(&mut self, sp: &StageParams, curvature: Curvature) -> Direction {
+    fn direction(&mut self, sp: &StageParams, curvature: Curvature, pd: bool) -> Direction {
         let first_order = curvature == Curvature::None;
         let (p, n) = (self.p, self.n);
         let Some(last) = self.knots.get(n).copied() else {
@@ -529,6 +533,7 @@ impl Pronto<'_, '_, '_> {
             &last.ud,
             sp,
             &last.rel,
+            pd.then_some(&last.duals),
             first_order,
         );
         let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
@@ -543,8 +548,17 @@ impl Pronto<'_, '_, '_> {
             let Some(kn) = self.knots.get_mut(k) else {
                 return Direction::Failed(k);
             };
-            let (g, hl) =
-                p.cost_derivatives(kind, &kn.x, &kn.u, &kn.xd, &kn.ud, sp, &kn.rel, first_order);
+            let (g, hl) = p.cost_derivatives(
+                kind,
+                &kn.x,
+                &kn.u,
+                &kn.xd,
+                &kn.ud,
+                sp,
+                &kn.rel,
+                pd.then_some(&kn.duals),
+                first_order,
+            );
             let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
             let gu = Input::from_fn(|i, _| g.get(NX + i).copied().unwrap_or(0.0));
             // W_k: Hessian of l plus the projection's second-order term (SPEC 9, step 3)
@@ -626,6 +640,71 @@ impl Pronto<'_, '_, '_> {
             }
         }
         true
+    }
+
+    /// Multiplier estimates at their primal values `-eps beta'(z)` (`eps / z`
+    /// in the log branch) on the current trajectory.
+    ///
+    /// The search direction takes the barrier's curvature in the log branch
+    /// as `lambda / z` with these multipliers instead of the primal
+    /// `eps / z^2` (the primal-dual Hessian of interior-point methods; the
+    /// gradient, the merit and so the fixed points are the primal
+    /// barrier's). After `eps` shrinks, the primal curvature is `eps' / eps`
+    /// times too soft on the active constraints and Newton's step overshoots
+    /// them by about that factor, to be cut back by the line search for many
+    /// iterations; the multipliers remember the curvature. They are used
+    /// in a stage that cut a step, or whose predecessor did. Measured
+    /// (straight, k_aggr 0, 0.25, 0.5, 0.75, 1, stage tolerance 3e-2): 11,
+    /// 10, 9, 22, 36 iterations primal throughout, 11, 12, 12, 14, 16
+    /// primal-dual throughout, 11, 10, 9, 15, 18 with this rule; turn90
+    /// k_aggr 0.5: 518 against 589 primal.
+    fn reset_duals(&mut self, sp: &StageParams) {
+        let (p, n, kappa) = (self.p, self.n, self.s.kappa);
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
+            let xa: [f64; NX] = kn.x.into();
+            let ua: [f64; NU] = kn.u.into();
+            let m = p.margins(knot_kind(k, n), &xa, &ua, kappa, &kn.rel.shift);
+            for (j, (z, l)) in m.iter().zip(kn.duals.iter_mut()).enumerate() {
+                *l = match z {
+                    Some(z) => -sp.slopes(j, kn.rel.mask, *z).0,
+                    None => 0.0,
+                };
+            }
+        }
+    }
+
+    /// Primal-dual update of the multipliers for the step `gamma` from the
+    /// current to the trial trajectory (before [`Self::accept`]): Newton on
+    /// `lambda z = eps` along the margins' actual change, kept within a
+    /// factor [`DUAL_BAND`] of `eps / z`; primal in the relaxed branch and
+    /// for elastic constraints.
+    fn update_duals(&mut self, sp: &StageParams, gamma: f64) {
+        let (p, n, kappa) = (self.p, self.n, self.s.kappa);
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
+            let kind = knot_kind(k, n);
+            let (xa, ua): ([f64; NX], [f64; NU]) = (kn.x.into(), kn.u.into());
+            let (xt, ut): ([f64; NX], [f64; NU]) = (kn.xt.into(), kn.ut.into());
+            let m0 = p.margins(kind, &xa, &ua, kappa, &kn.rel.shift);
+            let m1 = p.margins(kind, &xt, &ut, kappa, &kn.rel.shift);
+            for (j, ((z0, z1), l)) in m0
+                .iter()
+                .zip(m1.iter())
+                .zip(kn.duals.iter_mut())
+                .enumerate()
+            {
+                let (Some(z0), Some(z1)) = (z0, z1) else {
+                    *l = 0.0;
+                    continue;
+                };
+                let elastic = kn.rel.mask & (1 << j) != 0;
+                if elastic || *z0 <= sp.delta || *z1 <= sp.delta {
+                    *l = -sp.slopes(j, kn.rel.mask, *z1).0;
+                } else {
+                    let lam = *l + gamma * (sp.eps / z0 - *l) - *l * (z1 - z0) / z0;
+                    *l = lam.clamp(sp.eps / (DUAL_BAND * z1), DUAL_BAND * sp.eps / z1);
+                }
+            }
+        }
     }
 
     fn accept(&mut self) {
@@ -763,6 +842,8 @@ impl Pronto<'_, '_, '_> {
             });
         }
         let mut refinements = 0usize;
+        self.reset_duals(sp);
+        let mut short_prev = false;
         loop {
             let last_stage = sp.eps <= eps_final * (1.0 + 1e-12);
             let tol = if last_stage {
@@ -771,6 +852,11 @@ impl Pronto<'_, '_, '_> {
                 stage_tolerance
             };
             let mut short_steps = 0usize;
+            // primal-dual curvature where steps were cut, in this stage or
+            // the one before (see `reset_duals`); primal elsewhere, which
+            // converges faster when no step is cut (measured)
+            let mut pd_mode = short_prev;
+            short_prev = false;
             loop {
                 let t_start = self.elapsed();
                 if let Err(k) = self.linearise() {
@@ -791,14 +877,14 @@ impl Pronto<'_, '_, '_> {
                 } else {
                     Curvature::None
                 };
-                let mut dir = self.direction(sp, curvature);
+                let mut dir = self.direction(sp, curvature, pd_mode);
                 let uphill = matches!(dir, Direction::Found { dh } if dh >= 0.0);
                 if curvature != Curvature::None
                     && (uphill || matches!(dir, Direction::NotPositiveDefinite))
                 {
                     // SPEC 9 step 3: not positive definite, drop the second-order terms
                     curvature = Curvature::None;
-                    dir = self.direction(sp, curvature);
+                    dir = self.direction(sp, curvature, pd_mode);
                 }
                 let first_order = curvature == Curvature::None;
                 let dh = match dir {
@@ -861,9 +947,12 @@ impl Pronto<'_, '_, '_> {
                     }
                     break;
                 };
+                self.update_duals(sp, gamma);
                 self.accept();
                 if gamma < 0.5 {
                     short_steps += 1;
+                    pd_mode = true;
+                    short_prev = true;
                 } else if short_steps < s.second_order_switch {
                     short_steps = 0;
                 }
@@ -906,6 +995,9 @@ impl Pronto<'_, '_, '_> {
         }
     }
 }
+
+/// How far (factor) a multiplier estimate may stray from its primal value `eps / z`.
+const DUAL_BAND: f64 = 1e3;
 
 /// Initial length of the feasibility phase's window \[s\].
 const FEASIBILITY_WINDOW: f64 = 10.0;
@@ -1242,7 +1334,9 @@ mod tests {
             tracking_scale: 1.0,
         };
         solver.linearise().unwrap();
-        let Direction::Found { dh } = solver.direction(&sp, Curvature::Full) else {
+        // multipliers at their primal values eps / z: the exact Newton model
+        solver.reset_duals(&sp);
+        let Direction::Found { dh } = solver.direction(&sp, Curvature::Full, true) else {
             panic!()
         };
         let g = |s: &mut Pronto, gamma: f64| {
