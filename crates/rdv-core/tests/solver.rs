@@ -432,7 +432,7 @@ fn warm_started_replan_after_a_small_disturbance_takes_one_or_two_iterations() {
 fn warm_started_replan_after_a_large_disturbance_converges() {
     // 2 m higher and 1 m/s slower: the regulator's correction pushes the load
     // factor out of its narrow band, so the replan reruns the continuation
-    // (27 iterations against 10 cold when measured: reported, not a speed-up)
+    // (16 iterations against 9 cold when measured: reported, not a speed-up)
     let (cold, warm, p2, knots) = replan(10, |x| {
         x[state::EZ] -= 2.0;
         x[state::EV] -= 1.0;
