@@ -3,13 +3,13 @@
 //! grid; validated so that nothing non-finite or out of range reaches the
 //! solver.
 
-use crate::ad::{Dual, Dual2, Scalar};
+use crate::ad::{Dual, Scalar};
 use crate::barrier::{relaxed_log, relaxed_log_slopes, reshape};
 use crate::constraints::{scaled, ConstraintInfo, CONSTRAINTS, NC};
 use crate::desired::{desired, Descent};
 use crate::model::{input, state, Model, UavState, NU, NX, NXU};
 use crate::params::Limits;
-use crate::rk4::{HessXU, Input, State};
+use crate::rk4::{seed_coordinates, stack, HessXU, Input, State};
 use crate::scenario::{Horizon, Scenario, Weights};
 
 /// Largest number of steps a problem may have (a guard against absurd grids:
@@ -297,7 +297,6 @@ const MARGINS_NONLINEAR: [usize; 10] = [
     NX + input::LIFT,
     NX + input::ACCEL,
 ];
-const NLM: usize = MARGINS_NONLINEAR.len();
 
 /// Which knot a cost term belongs to (SPEC 5, 9): which constraints apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -629,21 +628,7 @@ impl Problem {
             // the margins' curvature, sum_j dt beta'_j hess z_j: the Hessian
             // of one weighted sum, over the coordinates the margins are
             // nonlinear in (second-order duals in 10 directions, not 13)
-            let mut xs = [Dual2::<NLM>::cst(0.0); NX];
-            let mut us = [Dual2::<NLM>::cst(0.0); NU];
-            for (i, v) in xs.iter_mut().enumerate() {
-                *v = Dual2::cst(x[i]);
-            }
-            for (i, v) in us.iter_mut().enumerate() {
-                *v = Dual2::cst(u[i]);
-            }
-            for (m, &idx) in MARGINS_NONLINEAR.iter().enumerate() {
-                if let Some(v) = xs.get_mut(idx) {
-                    *v = Dual2::var(x[idx], m);
-                } else if let Some(v) = us.get_mut(idx - NX) {
-                    *v = Dual2::var(u[idx - NX], m);
-                }
-            }
+            let (xs, us) = seed_coordinates(&stack(x, u), &MARGINS_NONLINEAR);
             let curvature = self.weighted_margins(&xs, &us, b.kappa, &rel.shift, &slopes);
             for (m, &r) in MARGINS_NONLINEAR.iter().enumerate() {
                 for (n, &c) in MARGINS_NONLINEAR.iter().enumerate().skip(m) {
@@ -664,6 +649,7 @@ impl Problem {
 #[allow(clippy::indexing_slicing, clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::ad::Dual2;
     use crate::scenario::Scenario;
 
     /// The knot cost's gradient and exact Hessian (margins' curvature over

@@ -43,6 +43,30 @@ fn seed<S: Scalar>(x: &State, u: &Input, var: impl Fn(f64, usize) -> S) -> ([S; 
     (xs, us)
 }
 
+/// The stacked `y = (x, u)`.
+pub(crate) fn stack(x: &State, u: &Input) -> [f64; NXU] {
+    core::array::from_fn(|i| if i < NX { x[i] } else { u[i - NX] })
+}
+
+/// `(x, u)` from a stacked `y` as second-order duals in the `M` directions
+/// `coords` (stacked indices, in that order); the other coordinates are
+/// constants. For formulas that are nonlinear in only some coordinates.
+pub(crate) fn seed_coordinates<const M: usize>(
+    y: &[f64; NXU],
+    coords: &[usize; M],
+) -> ([Dual2<M>; NX], [Dual2<M>; NU]) {
+    let mut xs: [Dual2<M>; NX] = core::array::from_fn(|i| Dual2::cst(y[i]));
+    let mut us: [Dual2<M>; NU] = core::array::from_fn(|i| Dual2::cst(y[NX + i]));
+    for (m, &idx) in coords.iter().enumerate() {
+        if let Some(v) = xs.get_mut(idx) {
+            *v = Dual2::var(y[idx], m);
+        } else if let Some(v) = us.get_mut(idx - NX) {
+            *v = Dual2::var(y[idx], m);
+        }
+    }
+    (xs, us)
+}
+
 /// `F(x, u)`: one RK4 step.
 pub fn step(model: &Model, x: &State, u: &Input, dt: f64) -> State {
     let xs: [f64; NX] = core::array::from_fn(|i| x[i]);
@@ -92,21 +116,7 @@ fn f_second_order(
     model: &Model,
     y: &[f64; NXU],
 ) -> ([f64; NX], SMatrix<f64, NX, NXU>, [[[f64; NL]; NL]; NX]) {
-    let mut xs = [Dual2::<NL>::cst(0.0); NX];
-    let mut us = [Dual2::<NL>::cst(0.0); NU];
-    for (i, v) in xs.iter_mut().enumerate() {
-        *v = Dual2::cst(y[i]);
-    }
-    for (i, v) in us.iter_mut().enumerate() {
-        *v = Dual2::cst(y[NX + i]);
-    }
-    for (m, &idx) in NONLINEAR.iter().enumerate() {
-        if idx < NX {
-            xs[idx] = Dual2::var(y[idx], m);
-        } else {
-            us[idx - NX] = Dual2::var(y[idx], m);
-        }
-    }
+    let (xs, us) = seed_coordinates(y, &NONLINEAR);
     let f = model.error_dynamics(&xs, &us);
     let mut val = [0.0; NX];
     let mut jac = SMatrix::<f64, NX, NXU>::zeros();
@@ -146,7 +156,7 @@ pub fn step_hessian(
     lambda: &State,
 ) -> (State, JacX, JacU, HessXU) {
     type Jac = SMatrix<f64, NX, NXU>;
-    let y: [f64; NXU] = core::array::from_fn(|i| if i < NX { x[i] } else { u[i - NX] });
+    let y = stack(x, u);
     let c = [0.0, 0.5 * dt, 0.5 * dt, dt];
     let b = [dt / 6.0, dt / 3.0, dt / 3.0, dt / 6.0];
     let mut s_mats = [HessXU::identity(); 4];
