@@ -9,6 +9,7 @@ use rdv_core::desired::{glide_angle, trim};
 use rdv_core::initial::rollout;
 use rdv_core::model::{input, state, Model, UavState, UgvState, NU, NX, NXU};
 use rdv_core::path::{Path, Segment};
+use rdv_core::problem::{KnotKind, Problem, Relaxation, StageParams};
 use rdv_core::rk4::{step, step_hessian, step_hessian_reference, step_jacobian, Input, State};
 use rdv_core::scenario::Scenario;
 use rdv_core::wind::{air_data, ground_velocity, Wind};
@@ -280,6 +281,73 @@ fn constraint_derivatives_match_finite_differences() {
                 rel_err(&hess, &fdh)
             };
             assert!(e < 1e-6, "Hessian of constraint {j}: {e:e}");
+        }
+    }
+}
+
+/// The knot cost's gradient and exact Hessian (the margins' curvature taken
+/// over the 10 coordinates they are nonlinear in) equal second-order duals in all 13
+/// directions through the whole knot cost, at points through turn90's
+/// turn, at every knot kind, with elastic and shifted constraints: the
+/// coordinates left out really enter every margin linearly.
+#[test]
+fn knot_cost_derivatives_equal_full_second_order_duals() {
+    let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
+    let mut rng = Rng(7);
+    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
+    for trial in 0..60 {
+        let x = State::from([
+            uniform(-20.0, 20.0),
+            uniform(-10.0, 10.0),
+            uniform(-40.0, -0.5),
+            uniform(-2.0, 3.0),
+            uniform(-0.2, 0.2),
+            uniform(-0.3, 0.3),
+            uniform(-0.5, 0.5),
+            uniform(8.0, 14.0),
+            uniform(1150.0, 1300.0),
+        ]);
+        let u = Input::from([
+            uniform(-0.5, 3.0),
+            uniform(-0.4, 0.4),
+            uniform(0.1, 1.2),
+            uniform(-1.5, 1.5),
+        ]);
+        let (xd, ud) = p.desired(80.0);
+        let kind = [KnotKind::First, KnotKind::Interior, KnotKind::Terminal][trial % 3];
+        let sp = StageParams {
+            eps: uniform(1e-4, 1.0),
+            delta: uniform(1e-3, 0.5),
+            kappa: 1.0,
+            rho: 20.0,
+            tracking_scale: uniform(1e-3, 1.0),
+        };
+        let mut rel = Relaxation::default();
+        if trial % 2 == 1 {
+            rel.mask = 0b1_0000_0000_0000_0011;
+            rel.shift[1] = 0.3;
+            rel.shift[16] = 0.1;
+        }
+        let (g, h) = p.cost_derivatives(kind, &x, &u, &xd, &ud, &sp, &rel, None, false);
+        let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+        let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+        let full = p.tracking(kind, &xs, &us, &xd, &ud) * sp.tracking_scale
+            + p.barrier(kind, &xs, &us, &sp, &rel);
+        let scale = h.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for r in 0..NXU {
+            assert!(
+                (g[r] - full.g[r]).abs() <= 1e-10 * (1.0 + full.g[r].abs()),
+                "trial {trial} gradient {r}: {} vs {}",
+                g[r],
+                full.g[r]
+            );
+            for c in 0..NXU {
+                let (a, b) = (h[(r, c)], full.hess(r, c));
+                assert!(
+                    (a - b).abs() <= 1e-11 * scale,
+                    "trial {trial} Hessian ({r}, {c}): {a} vs {b}"
+                );
+            }
         }
     }
 }
