@@ -544,12 +544,18 @@ impl Problem {
         b: &StageParams,
         rel: &Relaxation,
     ) -> S {
+        self.barrier_of(&self.margins(kind, x, u, b.kappa, &rel.shift), b, rel)
+    }
+
+    /// [`Self::barrier`] from the knot's margins (as [`Self::margins`] gives them).
+    pub fn barrier_of<S: Scalar>(
+        &self,
+        margins: &[Option<S>; NC],
+        b: &StageParams,
+        rel: &Relaxation,
+    ) -> S {
         let mut acc = S::cst(0.0);
-        for (j, z) in self
-            .margins(kind, x, u, b.kappa, &rel.shift)
-            .into_iter()
-            .enumerate()
-        {
+        for (j, z) in margins.iter().enumerate() {
             if let Some(z) = z {
                 let (v, d1, d2) = b.evaluate(j, rel.mask, z.re());
                 acc = acc + z.chain(v, d1, d2);

@@ -252,6 +252,10 @@ pub struct Knot {
     ut: Input,
     rel: Relaxation,
     duals: [f64; NC],
+    /// Margins of the current and of the trial trajectory (as the last
+    /// evaluation found them; infinite where a constraint does not apply).
+    margins: [f64; NC],
+    margins_trial: [f64; NC],
 }
 
 impl Default for Knot {
@@ -274,6 +278,8 @@ impl Default for Knot {
             ut: Input::zeros(),
             rel: Relaxation::default(),
             duals: [0.0; NC],
+            margins: [f64::INFINITY; NC],
+            margins_trial: [f64::INFINITY; NC],
         }
     }
 }
@@ -434,6 +440,10 @@ struct Value {
     barrier: f64,
     /// What the stage minimises: scaled tracking plus barrier.
     merit: f64,
+    /// Worst scaled constraint value (largest `-z`) over the applicable knots.
+    worst_violation: f64,
+    /// Smallest margin over the constraints not in elastic mode.
+    smallest_margin: f64,
 }
 
 impl Pronto<'_, '_, '_> {
@@ -444,21 +454,41 @@ impl Pronto<'_, '_, '_> {
         }
     }
 
-    /// Objective, barrier and merit of the trial (`xt`, `ut`) or current trajectory.
-    fn evaluate(&self, sp: &StageParams, trial: bool) -> Value {
+    /// Objective, barrier and merit of the trial (`xt`, `ut`) or current
+    /// trajectory, whose margins it keeps in the knots (for the multipliers).
+    fn evaluate(&mut self, sp: &StageParams, trial: bool) -> Value {
+        let (p, n, kappa) = (self.p, self.n, self.s.kappa);
         let (mut cost, mut bar) = (0.0, 0.0);
-        for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
+        let (mut worst, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
             let (x, u) = if trial { (kn.xt, kn.ut) } else { (kn.x, kn.u) };
-            let kind = knot_kind(k, self.n);
+            let kind = knot_kind(k, n);
             let xa: [f64; NX] = x.into();
             let ua: [f64; NU] = u.into();
-            cost += self.p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud);
-            bar += self.p.barrier(kind, &xa, &ua, sp, &kn.rel);
+            cost += p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud);
+            let m = p.margins(kind, &xa, &ua, kappa, &kn.rel.shift);
+            bar += p.barrier_of(&m, sp, &kn.rel);
+            let store = if trial {
+                &mut kn.margins_trial
+            } else {
+                &mut kn.margins
+            };
+            for (j, (z, slot)) in m.iter().zip(store.iter_mut()).enumerate() {
+                *slot = z.unwrap_or(f64::INFINITY);
+                if let Some(z) = z {
+                    worst = worst.max(-z);
+                    if kn.rel.mask & (1 << j) == 0 {
+                        least = least.min(*z);
+                    }
+                }
+            }
         }
         Value {
             cost,
             barrier: bar,
             merit: sp.tracking_scale * cost + bar,
+            worst_violation: worst,
+            smallest_margin: least,
         }
     }
 
@@ -658,16 +688,23 @@ impl Pronto<'_, '_, '_> {
     /// 10, 9, 22, 36 iterations primal throughout, 11, 12, 12, 14, 16
     /// primal-dual throughout, 11, 10, 9, 15, 18 with this rule; turn90
     /// k_aggr 0.5: 518 against 589 primal.
+    ///
+    /// Reads the margins the last [`Self::evaluate`] of the current
+    /// trajectory kept.
     fn reset_duals(&mut self, sp: &StageParams) {
-        let (p, n, kappa) = (self.p, self.n, self.s.kappa);
+        let n = self.n;
         for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
-            let xa: [f64; NX] = kn.x.into();
-            let ua: [f64; NU] = kn.u.into();
-            let m = p.margins(knot_kind(k, n), &xa, &ua, kappa, &kn.rel.shift);
-            for (j, (z, l)) in m.iter().zip(kn.duals.iter_mut()).enumerate() {
-                *l = match z {
-                    Some(z) => -sp.slopes(j, kn.rel.mask, *z).0,
-                    None => 0.0,
+            let kind = knot_kind(k, n);
+            let items = kn
+                .margins
+                .iter()
+                .zip(kn.duals.iter_mut())
+                .zip(CONSTRAINTS.iter());
+            for (j, ((z, l), info)) in items.enumerate() {
+                *l = if kind.applies(info.involves_input) {
+                    -sp.slopes(j, kn.rel.mask, *z).0
+                } else {
+                    0.0
                 };
             }
         }
@@ -677,25 +714,23 @@ impl Pronto<'_, '_, '_> {
     /// current to the trial trajectory (before [`Self::accept`]): Newton on
     /// `lambda z = eps` along the margins' actual change, kept within a
     /// factor [`DUAL_BAND`] of `eps / z`; primal in the relaxed branch and
-    /// for elastic constraints.
+    /// for elastic constraints. Reads the margins the evaluations of the
+    /// current and the trial trajectory kept.
     fn update_duals(&mut self, sp: &StageParams, gamma: f64) {
-        let (p, n, kappa) = (self.p, self.n, self.s.kappa);
+        let n = self.n;
         for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
             let kind = knot_kind(k, n);
-            let (xa, ua): ([f64; NX], [f64; NU]) = (kn.x.into(), kn.u.into());
-            let (xt, ut): ([f64; NX], [f64; NU]) = (kn.xt.into(), kn.ut.into());
-            let m0 = p.margins(kind, &xa, &ua, kappa, &kn.rel.shift);
-            let m1 = p.margins(kind, &xt, &ut, kappa, &kn.rel.shift);
-            for (j, ((z0, z1), l)) in m0
+            let items = kn
+                .margins
                 .iter()
-                .zip(m1.iter())
+                .zip(kn.margins_trial.iter())
                 .zip(kn.duals.iter_mut())
-                .enumerate()
-            {
-                let (Some(z0), Some(z1)) = (z0, z1) else {
+                .zip(CONSTRAINTS.iter());
+            for (j, (((z0, z1), l), info)) in items.enumerate() {
+                if !kind.applies(info.involves_input) {
                     *l = 0.0;
                     continue;
-                };
+                }
                 let elastic = kn.rel.mask & (1 << j) != 0;
                 if elastic || *z0 <= sp.delta || *z1 <= sp.delta {
                     *l = -sp.slopes(j, kn.rel.mask, *z1).0;
@@ -707,11 +742,13 @@ impl Pronto<'_, '_, '_> {
         }
     }
 
+    /// Makes the trial trajectory (last evaluated) the current one.
     fn accept(&mut self) {
         self.linearised = None;
         for kn in self.knots.iter_mut().take(self.n + 1) {
             kn.x = kn.xt;
             kn.u = kn.ut;
+            kn.margins = kn.margins_trial;
         }
     }
 
@@ -741,13 +778,6 @@ impl Pronto<'_, '_, '_> {
             }
         });
         least
-    }
-
-    /// Worst scaled constraint value over the applicable knots.
-    fn worst_violation(&self) -> f64 {
-        let mut worst = f64::NEG_INFINITY;
-        self.for_each_margin(|_, _, _, z| worst = worst.max(-z));
-        worst
     }
 
     /// Marks the violated constraints as elastic (feasibility phase); marks
@@ -914,7 +944,7 @@ impl Pronto<'_, '_, '_> {
                 let converged = decrement <= tol * scale
                     && (last_stage
                         || decrement <= s.feasibility_tolerance * scale
-                        || self.smallest_margin() >= 0.0);
+                        || value.smallest_margin >= 0.0);
                 if converged {
                     break;
                 }
@@ -968,7 +998,7 @@ impl Pronto<'_, '_, '_> {
                     decrement,
                     step: gamma,
                     first_order,
-                    worst_violation: self.worst_violation(),
+                    worst_violation: value.worst_violation,
                     elapsed: self.elapsed(),
                 };
                 if let Some(slot) = self.log.get_mut(self.log_len) {
@@ -979,7 +1009,7 @@ impl Pronto<'_, '_, '_> {
                 self.iteration += 1;
             }
             if last_stage {
-                if self.smallest_margin() > sp.delta || refinements >= s.max_refinements {
+                if value.smallest_margin > sp.delta || refinements >= s.max_refinements {
                     return Ok(value);
                 }
                 refinements += 1;
@@ -1335,6 +1365,7 @@ mod tests {
         };
         solver.linearise().unwrap();
         // multipliers at their primal values eps / z: the exact Newton model
+        solver.evaluate(&sp, false);
         solver.reset_duals(&sp);
         let Direction::Found { dh } = solver.direction(&sp, Curvature::Full, true) else {
             panic!()
