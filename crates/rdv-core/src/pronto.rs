@@ -1263,6 +1263,20 @@ pub fn solve(
         let u0 = initial_inputs(&problem.model, &problem.uav0);
         solver.roll_from(window, &u0);
     }
+    if forced {
+        // The optimisation resumes the continuation at its second stage: at
+        // eps_initial the barrier is so soft against tracking that the
+        // trajectory the feasibility phase left against the constraints
+        // flies out of them (turn90 k_aggr 0.5 after that stage: airspeed_max
+        // violated on 669 knots, thrust_min on 264), for the next stages to
+        // pull back. Measured, turn90 k_aggr 0, 0.25, 0.5, 0.75, 1: 560, 599,
+        // 518, 633, 563 iterations from eps_initial; 345, 396, 300, 348, 276
+        // from the second stage; same costs. A cold start (straight) is
+        // better off at eps_initial (11, 10, 9, 15, 18 against 12, 12, 11,
+        // 13, 19).
+        sp.eps = (sp.eps * s.eps_factor).max(s.eps_final);
+        sp.delta *= s.delta_factor;
+    }
     if result.is_ok() {
         solver.phase = 2;
         result = solver
