@@ -752,34 +752,6 @@ impl Pronto<'_, '_, '_> {
         }
     }
 
-    /// Calls `visit(knot, j, margin)` for every applicable constraint of the
-    /// current trajectory (margins against the shifted bounds).
-    fn for_each_margin(&self, mut visit: impl FnMut(&Knot, usize, usize, f64)) {
-        for (k, kn) in self.knots.iter().enumerate().take(self.n + 1) {
-            let xa: [f64; NX] = kn.x.into();
-            let ua: [f64; NU] = kn.u.into();
-            let margins =
-                self.p
-                    .margins(knot_kind(k, self.n), &xa, &ua, self.s.kappa, &kn.rel.shift);
-            for (j, z) in margins.into_iter().enumerate() {
-                if let Some(z) = z {
-                    visit(kn, k, j, z);
-                }
-            }
-        }
-    }
-
-    /// Smallest margin over the constraints not in elastic mode.
-    fn smallest_margin(&self) -> f64 {
-        let mut least = f64::INFINITY;
-        self.for_each_margin(|kn, _, j, z| {
-            if kn.rel.mask & (1 << j) == 0 {
-                least = least.min(z);
-            }
-        });
-        least
-    }
-
     /// Marks the violated constraints as elastic (feasibility phase); marks
     /// stay for the rest of the phase so the barrier does not flip.
     fn mark_violations(&mut self) {
@@ -1012,18 +984,26 @@ impl Pronto<'_, '_, '_> {
                 if value.smallest_margin > sp.delta || refinements >= s.max_refinements {
                     return Ok(value);
                 }
+                // a refinement: only delta shrinks
                 refinements += 1;
+                sp.delta *= s.delta_factor;
             } else {
-                sp.eps = (sp.eps * s.eps_factor).max(eps_final);
+                next_stage(sp, s, eps_final);
             }
             self.stage += 1;
-            sp.delta *= s.delta_factor;
             if mark {
                 self.mark_violations();
             }
             value = self.evaluate(sp, false);
         }
     }
+}
+
+/// The next barrier stage's parameters (SPEC 9, step 6): `eps` shrunk by
+/// `eps_factor` but not below `eps_final`, `delta` by `delta_factor`.
+fn next_stage(sp: &mut StageParams, s: &Settings, eps_final: f64) {
+    sp.eps = (sp.eps * s.eps_factor).max(eps_final);
+    sp.delta *= s.delta_factor;
 }
 
 /// How far (factor) a multiplier estimate may stray from its primal value `eps / z`.
@@ -1214,7 +1194,7 @@ pub fn solve(
         // disturbance pushed a constraint over) runs the whole continuation:
         // at the last stage's small eps a violation is cheap until delta
         // shrinks, and then stiff (measured: 2 to 5 times the cold iterations).
-        let margin = solver.smallest_margin();
+        let margin = solver.evaluate(&sp, false).smallest_margin;
         if margin > 0.0 {
             sp.eps = s.eps_final;
             sp.delta = (0.5 * margin).min(s.delta_initial);
@@ -1274,8 +1254,7 @@ pub fn solve(
         // from the second stage; same costs. A cold start (straight) is
         // better off at eps_initial (11, 10, 9, 15, 18 against 12, 12, 11,
         // 13, 19).
-        sp.eps = (sp.eps * s.eps_factor).max(s.eps_final);
-        sp.delta *= s.delta_factor;
+        next_stage(&mut sp, s, s.eps_final);
     }
     if result.is_ok() {
         solver.phase = 2;
