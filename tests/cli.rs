@@ -244,6 +244,63 @@ fn straight_with(from: &str, to: &str) -> String {
 }
 
 #[test]
+fn thread_count_out_of_range() {
+    bad(
+        None,
+        &["--threads", "300"],
+        &["--threads", "300", "0 (one per core) to 256"],
+    );
+    bad(
+        None,
+        &["--threads", "-1"],
+        &["--threads", "-1", "0 (one per core) to 256"],
+    );
+}
+
+#[test]
+fn any_thread_count_gives_byte_identical_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut logs = Vec::new();
+    let mut summaries = Vec::new();
+    for threads in ["1", "2", "3"] {
+        let p = dir.path().join(format!("t{threads}.mcap"));
+        let s = dir.path().join(format!("t{threads}.json"));
+        let out = rdv()
+            .args([
+                "solve",
+                "--quiet",
+                "--threads",
+                threads,
+                "--out",
+                p.to_str().unwrap(),
+                "--summary-json",
+                s.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        let plural = if threads == "1" { "" } else { "s" };
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            stdout.contains(&format!("({threads} thread{plural})")),
+            "{stdout}"
+        );
+        logs.push(std::fs::read(&p).unwrap());
+        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&s).unwrap()).unwrap();
+        assert_eq!(v["threads"], threads.parse::<u64>().unwrap());
+        let m = v.as_object_mut().unwrap();
+        m.remove("threads");
+        m.remove("solve_time_s");
+        summaries.push(v);
+    }
+    assert!(logs.iter().all(|l| *l == logs[0]), "logs differ");
+    assert!(
+        summaries.iter().all(|v| *v == summaries[0]),
+        "summaries differ"
+    );
+}
+
+#[test]
 fn missing_file() {
     bad(
         None,

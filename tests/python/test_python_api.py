@@ -125,6 +125,19 @@ def test_bad_kaggr_and_options():
         rdv.solve(sc, kaggr=0.5, max_iter=1).state("e_q")
 
 
+def test_any_thread_count_gives_the_same_solution(solved):
+    sc = rdv.Scenario.default()
+    for threads in [1, 2]:
+        other = rdv.solve(sc, kaggr=0.5, threads=threads)
+        assert other.summary()["threads"] == threads
+        assert np.array_equal(other.x, solved.x) and np.array_equal(other.u, solved.u)
+        assert other.cost == solved.cost
+        assert other.summary()["iterations"] == solved.summary()["iterations"]
+    for bad in [-1, 257]:
+        with pytest.raises(rdv.ScenarioError, match="--threads"):
+            rdv.solve(sc, kaggr=0.5, threads=bad)
+
+
 def test_scenario_api():
     sc = rdv.Scenario.default()
     assert sc.name == "straight" and sc.dt == 0.1 and sc.t_m == 50.0 and sc.initial_height == 50.0

@@ -13,7 +13,7 @@ use rdv_cli::log::{read_mcap, write_atomic, write_mcap};
 use rdv_cli::polish::PolishOptions;
 #[cfg(feature = "certify")]
 use rdv_cli::run::{certify_trajectory, logged_trajectory};
-use rdv_cli::run::{format_k, solve_scenario, Overrides, Solution};
+use rdv_cli::run::{check_threads, format_k, solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::{ScenarioFile, STRAIGHT_TOML, TURN90_TOML};
 #[cfg(feature = "certify")]
 use rdv_cli::summary::{certificate_text, polish_text};
@@ -59,6 +59,10 @@ enum Command {
         /// Wall-clock budget \[s\].
         #[arg(long, allow_negative_numbers = true)]
         max_time: Option<f64>,
+        /// Threads for the solver's per-knot work; 0: one per core. The
+        /// solution is the same to the last bit on any number.
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: i64,
         /// No progress output.
         #[arg(long)]
         quiet: bool,
@@ -119,6 +123,9 @@ enum Command {
         /// Time step \[s\].
         #[arg(long, allow_negative_numbers = true)]
         dt: Option<f64>,
+        /// Threads for the solver's per-knot work; 0: one per core.
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: i64,
         /// No progress output.
         #[arg(long)]
         quiet: bool,
@@ -351,11 +358,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             summary_json: summary_path,
             max_iter,
             max_time,
+            threads,
             quiet,
             polish,
             certify,
         } => {
             check_kaggr(kaggr)?;
+            let threads = check_threads(threads)?;
             let (file, text) = load(&scenario)?;
             let out = out.unwrap_or_else(|| {
                 PathBuf::from(format!("{}_k{}.mcap", file.name, format_k(kaggr)))
@@ -380,6 +389,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 dt,
                 max_iterations: max_iter,
                 max_time,
+                threads: Some(threads),
             };
             // fail before the solve if the tools are not built in
             #[cfg(not(feature = "certify"))]
@@ -418,11 +428,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             csv,
             out_dir,
             dt,
+            threads,
             quiet,
         } => {
             for k in &kaggr {
                 check_kaggr(*k)?;
             }
+            let threads = check_threads(threads)?;
             let (file, text) = load(&scenario)?;
             if let Some(p) = &csv {
                 check_writable(p)?;
@@ -435,6 +447,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             }
             let overrides = Overrides {
                 dt,
+                threads: Some(threads),
                 ..Overrides::default()
             };
             let header = "kaggr,status,iterations,cost,predicted_rendezvous_time_s,rendezvous_time_s,e_x_m,e_y_m,e_chi_deg,e_v_mps,worst_violation_scaled,solve_time_s";

@@ -15,9 +15,10 @@ use crate::polish::{polish, PolishOptions, PolishReport};
 use crate::scenario_file::ScenarioFile;
 use rdv_core::constraints::{physical_violation, quantities, CONSTRAINTS, NC};
 use rdv_core::model::{NU, NX};
+use rdv_core::parallel::Pool;
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{
-    solve, Environment, IterationRecord, Knot, Outcome, Settings, Status, Workspace,
+    solve, Environment, IterationRecord, Knot, KnotWork, Outcome, Settings, Status, Workspace,
 };
 use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
 use std::path::Path;
@@ -25,6 +26,22 @@ use std::time::Instant;
 
 /// Most iterations kept in a solution's log.
 pub const MAX_LOGGED: usize = 100_000;
+
+/// Most solver threads a run may ask for.
+pub const MAX_THREADS: usize = 256;
+
+/// Checks a requested thread count (`--threads`, `threads=`) and returns
+/// it: 0 means one per available core.
+pub fn check_threads(threads: i64) -> Result<usize, Error> {
+    match usize::try_from(threads) {
+        Ok(t) if t <= MAX_THREADS => Ok(t),
+        _ => Err(Error::input(
+            "--threads",
+            threads as f64,
+            "0 (one per core) to 256",
+        )),
+    }
+}
 
 /// Overrides of a scenario's settings from the command line or Python.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -35,6 +52,9 @@ pub struct Overrides {
     pub max_iterations: Option<usize>,
     /// Wall-clock budget \[s\].
     pub max_time: Option<f64>,
+    /// Threads for the solver's per-knot work (`None` or 0: one per
+    /// available core). The result does not depend on it.
+    pub threads: Option<usize>,
 }
 
 /// A solved scenario.
@@ -68,6 +88,8 @@ pub struct Solution {
     pub dynamics_gap: f64,
     /// Wall-clock solve time \[s\].
     pub solve_time: f64,
+    /// Threads the solver's per-knot work ran on.
+    pub threads: usize,
     /// The SQP polish, if run (the trajectory above is then the polished one).
     #[cfg(feature = "certify")]
     pub polish: Option<PolishReport>,
@@ -80,10 +102,11 @@ pub struct Solution {
     pub certificate_relaxed: Option<Certificate>,
 }
 
-/// The clock and progress sink handed to the core.
+/// The clock, progress sink and worker threads handed to the core.
 struct Env<'a> {
     start: Instant,
     progress: &'a mut dyn FnMut(&IterationRecord),
+    pool: Pool,
 }
 
 impl Environment for Env<'_> {
@@ -92,6 +115,9 @@ impl Environment for Env<'_> {
     }
     fn iteration(&mut self, record: &IterationRecord) {
         (self.progress)(record);
+    }
+    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
+        self.pool.for_each_knot(knots, work);
     }
 }
 
@@ -104,7 +130,10 @@ pub fn solve_scenario(
     overrides: &Overrides,
     progress: &mut dyn FnMut(&IterationRecord),
 ) -> Result<Solution, Error> {
+    let requested = overrides.threads.unwrap_or(0);
+    let threads = check_threads(i64::try_from(requested).unwrap_or(i64::MAX))?;
     let (file, problem, settings) = build_problem(scenario, k_aggr, overrides)?;
+    let pool = Pool::new(threads).map_err(|e| Error::Internal(e.to_string()))?;
     let mut knots = vec![Knot::default(); problem.knots()];
     // the log keeps at most this many iterations (the solve itself is not limited)
     let mut log = vec![IterationRecord::default(); settings.max_iterations.min(MAX_LOGGED) + 1];
@@ -112,6 +141,7 @@ pub fn solve_scenario(
     let mut env = Env {
         start: Instant::now(),
         progress,
+        pool,
     };
     let outcome = solve(&problem, &settings, &mut ws, &mut env);
     let solve_time = env.start.elapsed().as_secs_f64();
@@ -152,6 +182,7 @@ pub fn solve_scenario(
         rendezvous,
         dynamics_gap,
         solve_time,
+        threads: env.pool.threads(),
         #[cfg(feature = "certify")]
         polish: None,
         #[cfg(feature = "certify")]

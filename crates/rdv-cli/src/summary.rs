@@ -80,6 +80,7 @@ pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
     if let Some(m) = v.as_object_mut() {
         if include_timing {
             m.insert("solve_time_s".to_string(), json!(sol.solve_time));
+            m.insert("threads".to_string(), json!(sol.threads));
         }
         #[cfg(feature = "certify")]
         if let Some(p) = &sol.polish {
@@ -140,7 +141,13 @@ pub fn human_summary(sol: &Solution) -> String {
         "iterations      {} ({} feasibility), {} barrier stages",
         o.iterations, o.feasibility_iterations, o.stages
     );
-    let _ = writeln!(s, "solve time      {:.3} s", sol.solve_time);
+    let _ = writeln!(
+        s,
+        "solve time      {:.3} s ({} thread{})",
+        sol.solve_time,
+        sol.threads,
+        if sol.threads == 1 { "" } else { "s" }
+    );
     let _ = writeln!(
         s,
         "cost            {:.6} (barrier {:.3e}, decrement {:.2e})",

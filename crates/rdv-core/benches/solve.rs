@@ -3,20 +3,29 @@
 //! `RDV_BENCH_TURN90=1`: 15 to 40 s a solve); and a warm-started replan
 //! against the cold solve of the same problem (receding horizon: one second
 //! later, 0.2 m higher and 0.05 m/s slower than planned). Prints the
-//! iteration count and where one solve's time goes.
+//! iteration count and where one solve's time goes. Each solve runs on the
+//! calling thread, and again (`_threads2`) with the per-knot work on a pool
+//! of two worker threads (feature `parallel`).
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use rdv_core::model::state;
+use rdv_core::parallel::Pool;
 use rdv_core::problem::Problem;
-use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Workspace};
+use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, KnotWork, Settings, Workspace};
 use rdv_core::scenario::Scenario;
 use std::time::Instant;
 
-struct Clock(Instant);
-impl Environment for Clock {
+struct Clock<'a>(Instant, Option<&'a Pool>);
+impl Environment for Clock<'_> {
     fn now(&mut self) -> Option<f64> {
         Some(self.0.elapsed().as_secs_f64())
+    }
+    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
+        match self.1 {
+            Some(pool) => pool.for_each_knot(knots, work),
+            None => knots.iter_mut().enumerate().for_each(|(k, kn)| work(k, kn)),
+        }
     }
 }
 
@@ -25,13 +34,15 @@ fn solve_into(
     settings: &Settings,
     knots: &mut [Knot],
     log: &mut [IterationRecord],
+    pool: Option<&Pool>,
 ) -> usize {
     let mut ws = Workspace::new(knots, log);
-    solve(p, settings, &mut ws, &mut Clock(Instant::now())).iterations
+    solve(p, settings, &mut ws, &mut Clock(Instant::now(), pool)).iterations
 }
 
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
+    let pool = Pool::new(2).unwrap();
     let mut log = vec![IterationRecord::default(); 4000];
     let mut g = c.benchmark_group("solve");
     g.sample_size(10);
@@ -52,7 +63,7 @@ fn bench(c: &mut Criterion) {
         let mut knots = vec![Knot::default(); p.knots()];
         {
             let mut ws = Workspace::new(&mut knots, &mut log);
-            let out = solve(&p, &settings, &mut ws, &mut Clock(Instant::now()));
+            let out = solve(&p, &settings, &mut ws, &mut Clock(Instant::now(), None));
             let t = out.timing;
             let per = |v: f64| 1e3 * v / out.iterations.max(1) as f64;
             eprintln!(
@@ -67,7 +78,10 @@ fn bench(c: &mut Criterion) {
             );
         }
         g.bench_function(format!("{name}_k{k}_dt{dt}"), |b| {
-            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log))
+            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log, None))
+        });
+        g.bench_function(format!("{name}_k{k}_dt{dt}_threads2"), |b| {
+            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log, Some(&pool)))
         });
     }
     g.finish();
@@ -76,7 +90,7 @@ fn bench(c: &mut Criterion) {
     // start from the shifted plan
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut plan = vec![Knot::default(); p.knots()];
-    solve_into(&p, &settings, &mut plan, &mut log);
+    solve_into(&p, &settings, &mut plan, &mut log, None);
     let ahead = 10;
     let mut x = plan[ahead].x;
     x[state::EZ] -= 0.2;
@@ -91,21 +105,21 @@ fn bench(c: &mut Criterion) {
     let mut knots = vec![Knot::default(); p.knots()];
     eprintln!(
         "replan: cold {} iterations, warm {}",
-        solve_into(&p2, &settings, &mut knots, &mut log),
+        solve_into(&p2, &settings, &mut knots, &mut log, None),
         {
             knots.copy_from_slice(&shifted);
-            solve_into(&p2, &warm, &mut knots, &mut log)
+            solve_into(&p2, &warm, &mut knots, &mut log, None)
         }
     );
     let mut g = c.benchmark_group("replan");
     g.sample_size(10);
     g.bench_function("cold", |b| {
-        b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log))
+        b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log, None))
     });
     g.bench_function("warm", |b| {
         b.iter_batched_ref(
             || shifted.clone(),
-            |k| solve_into(&p2, &warm, k, &mut log),
+            |k| solve_into(&p2, &warm, k, &mut log, None),
             BatchSize::LargeInput,
         )
     });

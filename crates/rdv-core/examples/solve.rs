@@ -1,12 +1,19 @@
-//! Solve one scenario and print the iteration log: `cargo run --release -p rdv-core --example solve -- straight 0.5`.
+//! Solve one scenario and print the iteration log: `cargo run --release -p rdv-core --example solve -- straight 0.5`
+//! (`RDV_THREADS=2`: the per-knot work on two threads).
 #![allow(missing_docs, clippy::unwrap_used)]
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Workspace};
 use rdv_core::scenario::Scenario;
 use std::time::Instant;
 
-struct Env(Instant);
+struct Env(Instant, Option<rdv_core::parallel::Pool>);
 impl Environment for Env {
+    fn for_each_knot(&mut self, knots: &mut [Knot], work: &rdv_core::pronto::KnotWork<'_>) {
+        match &self.1 {
+            Some(pool) => pool.for_each_knot(knots, work),
+            None => knots.iter_mut().enumerate().for_each(|(k, kn)| work(k, kn)),
+        }
+    }
     fn now(&mut self) -> Option<f64> {
         Some(self.0.elapsed().as_secs_f64())
     }
@@ -75,7 +82,10 @@ fn main() {
     if let Some(v) = env("EF") {
         settings.eps_final = v;
     }
-    let out = solve(&p, &settings, &mut ws, &mut Env(Instant::now()));
+    let pool = std::env::var("RDV_THREADS")
+        .ok()
+        .map(|t| rdv_core::parallel::Pool::new(t.parse().unwrap()).unwrap());
+    let out = solve(&p, &settings, &mut ws, &mut Env(Instant::now(), pool));
     println!("{out:?}");
     let rep = rdv_core::solution::ConstraintReport::new(&p, ws.knots());
     for (info, st) in rdv_core::constraints::CONSTRAINTS

@@ -12,7 +12,8 @@
 //!
 //! Units are SI, angles radians, frames North-East-Down (`z` down).
 //! The crate is `#![no_std]` and never allocates: the caller provides all
-//! memory.
+//! memory. The optional feature `parallel` (which needs `std`) adds
+//! [`parallel::Pool`], worker threads for the solver's per-knot work.
 #![no_std]
 #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 
@@ -22,6 +23,8 @@ pub mod constraints;
 pub mod desired;
 pub mod initial;
 pub mod model;
+#[cfg(feature = "parallel")]
+pub mod parallel;
 pub mod params;
 pub mod path;
 pub mod problem;

@@ -14,7 +14,7 @@ use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::initial::{initial_inputs, roll};
 use crate::model::{NU, NX};
 use crate::problem::{InputError, KnotKind, Problem, Relaxation, StageParams};
-use crate::rk4::{step, step_hessian, step_jacobian, HessXU, Input, JacU, JacX, State};
+use crate::rk4::{step, step_hessian, step_jacobian, Input, JacU, JacX, State};
 use nalgebra::{SMatrix, SVector};
 
 /// A `4 x 9` gain.
@@ -214,7 +214,11 @@ pub struct IterationRecord {
     pub elapsed: f64,
 }
 
-/// What the solver needs from its caller: a clock and a progress sink.
+/// Work on one knot: `work(k, knot)` for knot index `k`.
+pub type KnotWork<'a> = dyn Fn(usize, &mut Knot) + Sync + 'a;
+
+/// What the solver needs from its caller: a clock, a progress sink and,
+/// optionally, worker threads.
 pub trait Environment {
     /// Seconds since an arbitrary epoch, or `None` without a clock (then the
     /// wall-clock budget is not enforced).
@@ -223,6 +227,17 @@ pub trait Environment {
     }
     /// Called after each accepted iteration.
     fn iteration(&mut self, _record: &IterationRecord) {}
+    /// Runs `work(k, &mut knots[k])` for every knot, in any order and on any
+    /// threads: each call reads and writes its own knot only, so the result
+    /// does not depend on how the calls are spread (the solver sums over
+    /// knots itself, in order). The default runs them in order on the
+    /// calling thread; see `rdv_core::parallel` (feature `parallel`) for a
+    /// thread pool.
+    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
+        for (k, kn) in knots.iter_mut().enumerate() {
+            work(k, kn);
+        }
+    }
 }
 
 /// An environment with no clock and no progress output.
@@ -246,6 +261,13 @@ pub struct Knot {
     k_ff: Input,
     grad_x: State,
     grad_u: Input,
+    /// Blocks of the knot cost's Hessian `W` (SPEC 9, step 3).
+    w_xx: JacX,
+    w_ux: Gain,
+    w_uu: SMatrix<f64, NU, NU>,
+    /// Tracking cost and barrier terms of the last evaluated trajectory.
+    cost: f64,
+    barrier: f64,
     z: State,
     v: Input,
     xt: State,
@@ -272,6 +294,11 @@ impl Default for Knot {
             k_ff: Input::zeros(),
             grad_x: State::zeros(),
             grad_u: Input::zeros(),
+            w_xx: JacX::zeros(),
+            w_ux: Gain::zeros(),
+            w_uu: SMatrix::zeros(),
+            cost: 0.0,
+            barrier: 0.0,
             z: State::zeros(),
             v: Input::zeros(),
             xt: State::zeros(),
@@ -458,28 +485,40 @@ impl Pronto<'_, '_, '_> {
     /// trajectory, whose margins it keeps in the knots (for the multipliers).
     fn evaluate(&mut self, sp: &StageParams, trial: bool) -> Value {
         let (p, n, kappa) = (self.p, self.n, self.s.kappa);
-        let (mut cost, mut bar) = (0.0, 0.0);
-        let (mut worst, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
-        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
+        let sp = *sp;
+        let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
+        self.env.for_each_knot(knots, &|k, kn| {
             let (x, u) = if trial { (kn.xt, kn.ut) } else { (kn.x, kn.u) };
             let kind = knot_kind(k, n);
             let xa: [f64; NX] = x.into();
             let ua: [f64; NU] = u.into();
-            cost += p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud);
+            kn.cost = p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud);
             let m = p.margins(kind, &xa, &ua, kappa, &kn.rel.shift);
-            bar += p.barrier_of(&m, sp, &kn.rel);
+            kn.barrier = p.barrier_of(&m, &sp, &kn.rel);
             let store = if trial {
                 &mut kn.margins_trial
             } else {
                 &mut kn.margins
             };
-            for (j, (z, slot)) in m.iter().zip(store.iter_mut()).enumerate() {
+            for (z, slot) in m.iter().zip(store.iter_mut()) {
                 *slot = z.unwrap_or(f64::INFINITY);
-                if let Some(z) = z {
-                    worst = worst.max(-z);
-                    if kn.rel.mask & (1 << j) == 0 {
-                        least = least.min(*z);
-                    }
+            }
+        });
+        let (mut cost, mut bar) = (0.0, 0.0);
+        let (mut worst, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
+        for kn in self.knots.iter().take(n + 1) {
+            cost += kn.cost;
+            bar += kn.barrier;
+            let m = if trial {
+                &kn.margins_trial
+            } else {
+                &kn.margins
+            };
+            // margins that do not apply are stored as +inf: they change neither
+            for (j, z) in m.iter().enumerate() {
+                worst = worst.max(-z);
+                if kn.rel.mask & (1 << j) == 0 {
+                    least = least.min(*z);
                 }
             }
         }
@@ -500,13 +539,15 @@ impl Pronto<'_, '_, '_> {
         if self.linearised == Some(n) {
             return Ok(());
         }
-        for (k, kn) in self.knots.iter_mut().enumerate().take(n) {
+        let knots = self.knots.get_mut(..n).unwrap_or(&mut []);
+        self.env.for_each_knot(knots, &|_, kn| {
             let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
-            if !(finite(&a) && finite(&b)) {
-                return Err(k);
-            }
             kn.a = a;
             kn.b = b;
+        });
+        let bad = |kn: &Knot| !(finite(&kn.a) && finite(&kn.b));
+        if let Some(k) = self.knots.iter().take(n).position(bad) {
+            return Err(k);
         }
         // any stabilising K defines a valid projection with the same fixed
         // points; recomputing it once per stage halves the linearisation
@@ -552,56 +593,54 @@ impl Pronto<'_, '_, '_> {
     fn direction(&mut self, sp: &StageParams, curvature: Curvature, pd: bool) -> Direction {
         let first_order = curvature == Curvature::None;
         let (p, n) = (self.p, self.n);
-        let Some(last) = self.knots.get(n).copied() else {
+        let sp = *sp;
+        // each knot's cost derivatives, independent of one another
+        let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
+        self.env.for_each_knot(knots, &|k, kn| {
+            let kind = knot_kind(k, n);
+            let u = if kind == KnotKind::Terminal {
+                Input::zeros()
+            } else {
+                kn.u
+            };
+            let duals = pd.then_some(&kn.duals);
+            let (g, h) = p.cost_derivatives(
+                kind,
+                &kn.x,
+                &u,
+                &kn.xd,
+                &kn.ud,
+                &sp,
+                &kn.rel,
+                duals,
+                first_order,
+            );
+            kn.grad_x = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
+            kn.grad_u = Input::from_fn(|i, _| g.get(NX + i).copied().unwrap_or(0.0));
+            kn.w_xx = h.fixed_view::<NX, NX>(0, 0).into_owned();
+            kn.w_ux = h.fixed_view::<NU, NX>(NX, 0).into_owned();
+            kn.w_uu = h.fixed_view::<NU, NU>(NX, NX).into_owned();
+        });
+        let Some(last) = self.knots.get(n) else {
             return Direction::Failed(n);
         };
-        let (g, h) = p.cost_derivatives(
-            KnotKind::Terminal,
-            &last.x,
-            &Input::zeros(),
-            &last.xd,
-            &last.ud,
-            sp,
-            &last.rel,
-            pd.then_some(&last.duals),
-            first_order,
-        );
-        let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
-        let mut pm: JacX = h.fixed_view::<NX, NX>(0, 0).into_owned();
-        let mut pv = gx;
-        let mut lambda = gx;
-        if let Some(kn) = self.knots.get_mut(n) {
-            kn.grad_x = gx;
-        }
+        let mut pm: JacX = last.w_xx;
+        let mut pv = last.grad_x;
+        let mut lambda = last.grad_x;
         for k in (0..n).rev() {
-            let kind = knot_kind(k, n);
             let Some(kn) = self.knots.get_mut(k) else {
                 return Direction::Failed(k);
             };
-            let (g, hl) = p.cost_derivatives(
-                kind,
-                &kn.x,
-                &kn.u,
-                &kn.xd,
-                &kn.ud,
-                sp,
-                &kn.rel,
-                pd.then_some(&kn.duals),
-                first_order,
-            );
-            let gx = State::from_fn(|i, _| g.get(i).copied().unwrap_or(0.0));
-            let gu = Input::from_fn(|i, _| g.get(NX + i).copied().unwrap_or(0.0));
+            let (gx, gu) = (kn.grad_x, kn.grad_u);
             // W_k: Hessian of l plus the projection's second-order term (SPEC 9, step 3)
-            let w: HessXU = if curvature != Curvature::Full {
-                hl
-            } else {
+            let (mut wxx, mut wux, mut wuu) = (kn.w_xx, kn.w_ux, kn.w_uu);
+            if curvature == Curvature::Full {
                 let (_, _, _, hf) = step_hessian(&p.model, &kn.x, &kn.u, p.dt, &lambda);
-                hl + hf
-            };
+                wxx += hf.fixed_view::<NX, NX>(0, 0);
+                wux += hf.fixed_view::<NU, NX>(NX, 0);
+                wuu += hf.fixed_view::<NU, NU>(NX, NX);
+            }
             let (a, b) = (kn.a, kn.b);
-            let wxx = w.fixed_view::<NX, NX>(0, 0);
-            let wux = w.fixed_view::<NU, NX>(NX, 0);
-            let wuu = w.fixed_view::<NU, NU>(NX, NX);
             let bt_p = b.transpose() * pm;
             let quu = wuu + bt_p * b;
             let qux = wux + bt_p * a;
@@ -625,8 +664,6 @@ impl Pronto<'_, '_, '_> {
             }
             kn.k_lq = k_lq;
             kn.k_ff = k_ff;
-            kn.grad_x = gx;
-            kn.grad_u = gu;
         }
         let mut z = State::zeros();
         let mut dh = 0.0;

@@ -468,3 +468,40 @@ fn shift_moves_the_trajectory_earlier() {
     let got: Vec<f64> = ws.knots_mut().iter().map(|kn| kn.x[0]).collect();
     assert_eq!(got, vec![2.0, 3.0, 4.0, 4.0, 4.0]);
 }
+
+/// The solver's per-knot work on worker threads (feature `parallel`).
+struct Threads(rdv_core::parallel::Pool);
+impl Environment for Threads {
+    fn for_each_knot(&mut self, knots: &mut [Knot], work: &rdv_core::pronto::KnotWork<'_>) {
+        self.0.for_each_knot(knots, work);
+    }
+}
+
+#[test]
+fn worker_threads_give_the_same_solution_to_the_last_bit() {
+    // straight to convergence; turn90 through its feasibility phase (elastic
+    // constraints, bound shifts) and into the optimisation
+    let turn90 = Settings {
+        max_iterations: 80,
+        ..Settings::default()
+    };
+    let cases = [
+        (Scenario::straight(), 0.5, Settings::default()),
+        (Scenario::turn90(), 0.5, turn90),
+    ];
+    for (sc, k, settings) in cases {
+        let one = run(&sc, k, &settings, &mut Silent);
+        assert!(one.outcome.iterations > 5, "{:?}", one.outcome);
+        for threads in [2, 3, 7] {
+            let pool = rdv_core::parallel::Pool::new(threads).unwrap();
+            assert_eq!(pool.threads(), threads);
+            let many = run(&sc, k, &settings, &mut Threads(pool));
+            assert_eq!(many.outcome, one.outcome, "{threads} threads");
+            assert!(
+                many.knots == one.knots,
+                "{threads} threads: trajectories differ"
+            );
+            assert!(many.log == one.log, "{threads} threads: logs differ");
+        }
+    }
+}

@@ -8,7 +8,9 @@ use rdv_cli::certify::{Certificate, CertifyOptions};
 use rdv_cli::error::Error;
 use rdv_cli::log::{mcap_bytes, num, read_mcap as read_log, write_atomic};
 use rdv_cli::polish::PolishOptions;
-use rdv_cli::run::{certify_trajectory, logged_trajectory, solve_scenario, Overrides, Solution};
+use rdv_cli::run::{
+    certify_trajectory, check_threads, logged_trajectory, solve_scenario, Overrides, Solution,
+};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::summary::summary_json;
 use rdv_core::constraints::CONSTRAINTS;
@@ -133,7 +135,7 @@ fn scenario_to_toml(params_json: &str) -> PyResult<String> {
 
 /// Solves scenario text at `kaggr`, with the GIL released.
 #[pyfunction]
-#[pyo3(signature = (text, kaggr, dt=None, max_iter=None, max_time=None, polish=false, certify=false))]
+#[pyo3(signature = (text, kaggr, dt=None, max_iter=None, max_time=None, polish=false, certify=false, threads=0))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
@@ -144,7 +146,9 @@ fn solve(
     max_time: Option<f64>,
     polish: bool,
     certify: bool,
+    threads: i64,
 ) -> PyResult<NativeSolution> {
+    let threads = check_threads(threads).map_err(to_py)?;
     if !(kaggr.is_finite() && (0.0..=1.0).contains(&kaggr)) {
         return Err(to_py(Error::input("--kaggr", kaggr, "0 <= k_aggr <= 1")));
     }
@@ -162,6 +166,7 @@ fn solve(
         dt,
         max_iterations: max_iter,
         max_time,
+        threads: Some(threads),
     };
     let sol = py
         .detach(move || {

@@ -230,15 +230,21 @@ def solve(
     max_time: Optional[float] = None,
     polish: bool = False,
     certify: bool = False,
+    threads: int = 0,
 ) -> Solution:
     """Solves ``scenario`` at aggressiveness index ``kaggr`` (the GIL is released while solving).
+
+    ``threads``: threads for the solver's per-knot work, 0 for one per core
+    (the solution is the same to the last bit on any number).
 
     With ``polish``, the solution is polished by SQP on the hard-constrained
     problem and certified (``Solution.polish``, ``Solution.certificate``);
     with ``certify`` only certified. Raises :class:`ScenarioError` (a
     ``ValueError``) on bad input, with the CLI's message.
     """
-    native = _rdv.solve(scenario.to_toml(), float(kaggr), dt, max_iter, max_time, bool(polish), bool(certify))
+    native = _rdv.solve(
+        scenario.to_toml(), float(kaggr), dt, max_iter, max_time, bool(polish), bool(certify), int(threads)
+    )
     return Solution(json.loads(native.data_json()), native, scenario)
 
 
