@@ -5,7 +5,10 @@ For every row (scenario, k_aggr, dt) it runs `rdv solve` and
 `bench/casadi_ref.py` as separate processes on this machine, one after the
 other, and prints a table: solver time (the solver call only) and whole
 process time, iterations, cost, rendezvous time, worst violation, peak
-resident memory, and the time ratios CasADi / rdv. The two implementations
+resident memory, and the time ratios CasADi / rdv. rdv runs on one thread
+for the ratios (as IPOPT with MUMPS does) and again on two (`--threads 2`,
+its per-knot work on both cores; the same solution to the last bit, which
+the script checks). The two implementations
 agreeing (cost within 1 %, rendezvous within 0.5 s) is also a correctness
 check of rdv; a row that does not is flagged.
 
@@ -34,10 +37,10 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = {"straight": ROOT / "scenarios/straight.toml", "turn90": ROOT / "scenarios/turn90.toml"}
 
 
-def rdv_row(rdv, scenario, k, dt, tmp):
+def rdv_row(rdv, scenario, k, dt, tmp, threads=1):
     summary = tmp / "summary.json"
     cmd = [rdv, "solve", "--scenario", SCENARIOS[scenario], "--kaggr", str(k), "--dt", str(dt),
-           "--quiet", "--out", tmp / "log.mcap", "--summary-json", summary]
+           "--threads", str(threads), "--quiet", "--out", tmp / "log.mcap", "--summary-json", summary]
     _, wall, rss = timed(cmd)
     s = json.loads(summary.read_text())
     worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
@@ -95,8 +98,11 @@ def main():
         tmp = Path(d)
         for scenario, k, dt in rows:
             r = rdv_row(args.rdv, scenario, k, dt, tmp)
+            r2 = rdv_row(args.rdv, scenario, k, dt, tmp, threads=2)
+            if (r2["cost"], r2["iterations"]) != (r["cost"], r["iterations"]):
+                sys.exit(f"{scenario} k={k} dt={dt}: rdv on 2 threads differs from 1 thread")
             c = None if args.no_casadi else casadi_row(args.python, scenario, k, dt)
-            results.append(dict(scenario=scenario, kaggr=k, dt=dt, rdv=r, casadi=c))
+            results.append(dict(scenario=scenario, kaggr=k, dt=dt, rdv=r, rdv_threads2=r2, casadi=c))
             print(f"  {scenario} k={k} dt={dt}: rdv {r['solve']:.3f} s"
                   + ("" if c is None else f", CasADi {c['solve']:.2f} s"), file=sys.stderr)
         scaling = []
@@ -104,15 +110,16 @@ def main():
             r = rdv_row(args.rdv, "straight", 0.5, dt, tmp)
             scaling.append(dict(dt=dt, **r))
 
-    print("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv process [s] | rdv its | rdv cost"
+    print("rdv on 1 thread (the ratios) and on 2 (rdv solve 2t); IPOPT as CasADi runs it")
+    print("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv solve 2t [s] | rdv process [s] | rdv its | rdv cost"
           " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB] | IPOPT solve [s] | IPOPT process [s]"
           " | IPOPT its | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB]"
           " | ratio solve | ratio process | cost diff | T_r diff [s] |")
-    print("|" + "---|" * 22)
+    print("|" + "---|" * 23)
     for row in results:
         r, c = row["rdv"], row["casadi"]
         line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {r['solve']:.3f}"
-                f" | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
+                f" | {row['rdv_threads2']['solve']:.3f} | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
                 f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
         if c is None:
             line += " |" + " - |" * 11
