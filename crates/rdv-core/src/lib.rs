@@ -13,7 +13,7 @@
 //! Units are SI, angles radians, frames North-East-Down (`z` down).
 //! The crate is `#![no_std]` and never allocates: the caller provides all
 //! memory. The optional feature `parallel` (which needs `std`) adds
-//! [`parallel::Pool`], worker threads for the solver's per-knot work.
+//! `parallel::Pool`, worker threads for the solver's per-knot work.
 #![no_std]
 #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 
