@@ -60,29 +60,37 @@ fn newcomer_solve_writes_progress_summary_and_log() {
     assert!(text.contains("foxglove.FrameTransform") && text.contains("foxglove.SceneUpdate"));
 }
 
+/// `rdv solve --quiet` with `extra` flags, logging to `NAME.mcap` and the
+/// summary to `NAME.json` in `dir`: exits 0; returns its standard output,
+/// the log's bytes and the summary.
+fn solve_logged(dir: &Path, name: &str, extra: &[&str]) -> (String, Vec<u8>, serde_json::Value) {
+    let p = dir.join(format!("{name}.mcap"));
+    let s = dir.join(format!("{name}.json"));
+    let out = rdv()
+        .args(["solve", "--quiet"])
+        .args(extra)
+        .args(["--out", p.to_str().unwrap()])
+        .args(["--summary-json", s.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = serde_json::from_slice(&std::fs::read(&s).unwrap()).unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    (stdout, std::fs::read(&p).unwrap(), summary)
+}
+
 #[test]
 fn identical_runs_give_byte_identical_logs_and_summary_json() {
     let dir = tempfile::tempdir().unwrap();
     let mut logs = Vec::new();
-    for name in ["a.mcap", "b.mcap"] {
-        let p = dir.path().join(name);
-        let s = dir.path().join(format!("{name}.json"));
-        let st = rdv()
-            .args([
-                "solve",
-                "--kaggr",
-                "1",
-                "--quiet",
-                "--out",
-                p.to_str().unwrap(),
-                "--summary-json",
-                s.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert_eq!(st.status.code(), Some(0));
-        logs.push(std::fs::read(&p).unwrap());
-        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&s).unwrap()).unwrap();
+    for name in ["a", "b"] {
+        let (_, log, v) = solve_logged(dir.path(), name, &["--kaggr", "1"]);
+        logs.push(log);
         for key in [
             "scenario",
             "kaggr",
@@ -263,30 +271,14 @@ fn any_thread_count_gives_byte_identical_logs() {
     let mut logs = Vec::new();
     let mut summaries = Vec::new();
     for threads in ["1", "2", "3"] {
-        let p = dir.path().join(format!("t{threads}.mcap"));
-        let s = dir.path().join(format!("t{threads}.json"));
-        let out = rdv()
-            .args([
-                "solve",
-                "--quiet",
-                "--threads",
-                threads,
-                "--out",
-                p.to_str().unwrap(),
-                "--summary-json",
-                s.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(0));
+        let name = format!("t{threads}");
+        let (stdout, log, mut v) = solve_logged(dir.path(), &name, &["--threads", threads]);
         let plural = if threads == "1" { "" } else { "s" };
-        let stdout = String::from_utf8_lossy(&out.stdout);
         assert!(
             stdout.contains(&format!("({threads} thread{plural})")),
             "{stdout}"
         );
-        logs.push(std::fs::read(&p).unwrap());
-        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&s).unwrap()).unwrap();
+        logs.push(log);
         assert_eq!(v["threads"], threads.parse::<u64>().unwrap());
         let m = v.as_object_mut().unwrap();
         m.remove("threads");

@@ -16,16 +16,13 @@ use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, KnotWork, Sett
 use rdv_core::scenario::Scenario;
 use std::time::Instant;
 
-struct Clock<'a>(Instant, Option<&'a Pool>);
+struct Clock<'a>(Instant, &'a Pool);
 impl Environment for Clock<'_> {
     fn now(&mut self) -> Option<f64> {
         Some(self.0.elapsed().as_secs_f64())
     }
     fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
-        match self.1 {
-            Some(pool) => pool.for_each_knot(knots, work),
-            None => knots.iter_mut().enumerate().for_each(|(k, kn)| work(k, kn)),
-        }
+        self.1.for_each_knot(knots, work);
     }
 }
 
@@ -34,7 +31,7 @@ fn solve_into(
     settings: &Settings,
     knots: &mut [Knot],
     log: &mut [IterationRecord],
-    pool: Option<&Pool>,
+    pool: &Pool,
 ) -> usize {
     let mut ws = Workspace::new(knots, log);
     solve(p, settings, &mut ws, &mut Clock(Instant::now(), pool)).iterations
@@ -42,7 +39,8 @@ fn solve_into(
 
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
-    let pool = Pool::new(2).unwrap();
+    // one thread: the calling one, as the trait's default
+    let (one, two) = (Pool::new(1).unwrap(), Pool::new(2).unwrap());
     let mut log = vec![IterationRecord::default(); 4000];
     let mut g = c.benchmark_group("solve");
     g.sample_size(10);
@@ -63,7 +61,7 @@ fn bench(c: &mut Criterion) {
         let mut knots = vec![Knot::default(); p.knots()];
         {
             let mut ws = Workspace::new(&mut knots, &mut log);
-            let out = solve(&p, &settings, &mut ws, &mut Clock(Instant::now(), None));
+            let out = solve(&p, &settings, &mut ws, &mut Clock(Instant::now(), &one));
             let t = out.timing;
             let per = |v: f64| 1e3 * v / out.iterations.max(1) as f64;
             eprintln!(
@@ -78,10 +76,10 @@ fn bench(c: &mut Criterion) {
             );
         }
         g.bench_function(format!("{name}_k{k}_dt{dt}"), |b| {
-            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log, None))
+            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log, &one))
         });
         g.bench_function(format!("{name}_k{k}_dt{dt}_threads2"), |b| {
-            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log, Some(&pool)))
+            b.iter(|| solve_into(&p, &settings, &mut knots, &mut log, &two))
         });
     }
     g.finish();
@@ -90,7 +88,7 @@ fn bench(c: &mut Criterion) {
     // start from the shifted plan
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut plan = vec![Knot::default(); p.knots()];
-    solve_into(&p, &settings, &mut plan, &mut log, None);
+    solve_into(&p, &settings, &mut plan, &mut log, &one);
     let ahead = 10;
     let mut x = plan[ahead].x;
     x[state::EZ] -= 0.2;
@@ -105,21 +103,21 @@ fn bench(c: &mut Criterion) {
     let mut knots = vec![Knot::default(); p.knots()];
     eprintln!(
         "replan: cold {} iterations, warm {}",
-        solve_into(&p2, &settings, &mut knots, &mut log, None),
+        solve_into(&p2, &settings, &mut knots, &mut log, &one),
         {
             knots.copy_from_slice(&shifted);
-            solve_into(&p2, &warm, &mut knots, &mut log, None)
+            solve_into(&p2, &warm, &mut knots, &mut log, &one)
         }
     );
     let mut g = c.benchmark_group("replan");
     g.sample_size(10);
     g.bench_function("cold", |b| {
-        b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log, None))
+        b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log, &one))
     });
     g.bench_function("warm", |b| {
         b.iter_batched_ref(
             || shifted.clone(),
-            |k| solve_into(&p2, &warm, k, &mut log, None),
+            |k| solve_into(&p2, &warm, k, &mut log, &one),
             BatchSize::LargeInput,
         )
     });

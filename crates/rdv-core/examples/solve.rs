@@ -6,13 +6,10 @@ use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Work
 use rdv_core::scenario::Scenario;
 use std::time::Instant;
 
-struct Env(Instant, Option<rdv_core::parallel::Pool>);
+struct Env(Instant, rdv_core::parallel::Pool);
 impl Environment for Env {
     fn for_each_knot(&mut self, knots: &mut [Knot], work: &rdv_core::pronto::KnotWork<'_>) {
-        match &self.1 {
-            Some(pool) => pool.for_each_knot(knots, work),
-            None => knots.iter_mut().enumerate().for_each(|(k, kn)| work(k, kn)),
-        }
+        self.1.for_each_knot(knots, work);
     }
     fn now(&mut self) -> Option<f64> {
         Some(self.0.elapsed().as_secs_f64())
@@ -82,9 +79,8 @@ fn main() {
     if let Some(v) = env("EF") {
         settings.eps_final = v;
     }
-    let pool = std::env::var("RDV_THREADS")
-        .ok()
-        .map(|t| rdv_core::parallel::Pool::new(t.parse().unwrap()).unwrap());
+    let threads = std::env::var("RDV_THREADS").map_or(1, |t| t.parse().unwrap());
+    let pool = rdv_core::parallel::Pool::new(threads).unwrap();
     let out = solve(&p, &settings, &mut ws, &mut Env(Instant::now(), pool));
     println!("{out:?}");
     let rep = rdv_core::solution::ConstraintReport::new(&p, ws.knots());

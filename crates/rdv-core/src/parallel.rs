@@ -9,16 +9,18 @@
 //! [`Environment::for_each_knot`]: crate::pronto::Environment::for_each_knot
 extern crate std;
 
-use crate::pronto::{Knot, KnotWork};
+use crate::pronto::{Environment, Knot, KnotWork};
 
 /// Fewest knots a thread is given at a time: a knot's work is a few
 /// microseconds, a hand-over about one.
 const MIN_KNOTS_PER_TASK: usize = 64;
 
-/// A pool of worker threads.
+/// A pool of worker threads. As an [`Environment`] itself it has no clock
+/// and no progress sink.
 #[derive(Debug)]
 pub struct Pool {
-    pool: rayon::ThreadPool,
+    /// The `threads - 1` workers; none for one thread.
+    pool: Option<rayon::ThreadPool>,
     threads: usize,
 }
 
@@ -43,11 +45,20 @@ impl Pool {
         } else {
             threads
         };
+        if threads <= 1 {
+            return Ok(Self {
+                pool: None,
+                threads: 1,
+            });
+        }
         rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.saturating_sub(1).max(1))
+            .num_threads(threads - 1)
             .thread_name(|i| std::format!("rdv-worker-{i}"))
             .build()
-            .map(|pool| Self { pool, threads })
+            .map(|pool| Self {
+                pool: Some(pool),
+                threads,
+            })
             .map_err(PoolError)
     }
 
@@ -61,20 +72,17 @@ impl Pool {
     /// Riccati sweep starts, on the calling thread) on the calling thread,
     /// so that its data is in that core's cache.
     pub fn for_each_knot(&self, knots: &mut [Knot], work: &KnotWork<'_>) {
-        let block = knots
-            .len()
-            .div_ceil(self.threads.max(1))
-            .max(MIN_KNOTS_PER_TASK);
+        let block = knots.len().div_ceil(self.threads).max(MIN_KNOTS_PER_TASK);
         let run = |offset: usize, chunk: &mut [Knot]| {
             for (i, kn) in chunk.iter_mut().enumerate() {
                 work(offset + i, kn);
             }
         };
-        if block >= knots.len() {
+        let Some(pool) = self.pool.as_ref().filter(|_| block < knots.len()) else {
             run(0, knots);
             return;
-        }
-        self.pool.in_place_scope(|scope| {
+        };
+        pool.in_place_scope(|scope| {
             let mut rest = knots;
             let mut offset = 0;
             while rest.len() > block {
@@ -86,6 +94,12 @@ impl Pool {
             }
             run(offset, rest);
         });
+    }
+}
+
+impl Environment for Pool {
+    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
+        Pool::for_each_knot(self, knots, work);
     }
 }
 
@@ -128,6 +142,17 @@ mod tests {
         });
         // the first block on the worker, the last on the calling thread
         assert_eq!(elsewhere.load(Ordering::Relaxed), 2 * MIN_KNOTS_PER_TASK);
+    }
+
+    #[test]
+    fn one_thread_is_the_calling_thread() {
+        let pool = Pool::new(1).unwrap();
+        assert!(pool.pool.is_none());
+        let mut knots = vec![Knot::default(); 4 * MIN_KNOTS_PER_TASK];
+        let caller = std::thread::current().id();
+        pool.for_each_knot(&mut knots, &|_, _| {
+            assert_eq!(std::thread::current().id(), caller);
+        });
     }
 
     #[test]

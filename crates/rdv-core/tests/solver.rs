@@ -469,14 +469,6 @@ fn shift_moves_the_trajectory_earlier() {
     assert_eq!(got, vec![2.0, 3.0, 4.0, 4.0, 4.0]);
 }
 
-/// The solver's per-knot work on worker threads (feature `parallel`).
-struct Threads(rdv_core::parallel::Pool);
-impl Environment for Threads {
-    fn for_each_knot(&mut self, knots: &mut [Knot], work: &rdv_core::pronto::KnotWork<'_>) {
-        self.0.for_each_knot(knots, work);
-    }
-}
-
 #[test]
 fn worker_threads_give_the_same_solution_to_the_last_bit() {
     // straight to convergence; turn90 through its feasibility phase (elastic
@@ -493,9 +485,10 @@ fn worker_threads_give_the_same_solution_to_the_last_bit() {
         let one = run(&sc, k, &settings, &mut Silent);
         assert!(one.outcome.iterations > 5, "{:?}", one.outcome);
         for threads in [2, 3, 7] {
-            let pool = rdv_core::parallel::Pool::new(threads).unwrap();
+            // the per-knot work on worker threads (feature `parallel`)
+            let mut pool = rdv_core::parallel::Pool::new(threads).unwrap();
             assert_eq!(pool.threads(), threads);
-            let many = run(&sc, k, &settings, &mut Threads(pool));
+            let many = run(&sc, k, &settings, &mut pool);
             assert_eq!(many.outcome, one.outcome, "{threads} threads");
             assert!(
                 many.knots == one.knots,
