@@ -891,6 +891,8 @@ impl Pronto<'_, '_, '_> {
                 stage_tolerance
             };
             let mut short_steps = 0usize;
+            // iterations left before the next second-order attempt
+            let mut backoff = 0usize;
             // primal-dual curvature where steps were cut, in this stage or
             // the one before (see `reset_duals`); primal elsewhere, which
             // converges faster when no step is cut (measured)
@@ -906,11 +908,13 @@ impl Pronto<'_, '_, '_> {
                 }
                 let t_linearised = self.elapsed();
                 self.timing.linearisation += t_linearised - t_start;
-                let second = if s.second_order_switch == 0 {
-                    self.iteration >= s.first_order_iterations
-                } else {
-                    short_steps >= s.second_order_switch
-                };
+                let second = backoff == 0
+                    && if s.second_order_switch == 0 {
+                        self.iteration >= s.first_order_iterations
+                    } else {
+                        short_steps >= s.second_order_switch
+                    };
+                backoff = backoff.saturating_sub(1);
                 let mut curvature = if second {
                     s.second_order
                 } else {
@@ -923,6 +927,7 @@ impl Pronto<'_, '_, '_> {
                 {
                     // SPEC 9 step 3: not positive definite, drop the second-order terms
                     curvature = Curvature::None;
+                    backoff = SECOND_ORDER_BACKOFF;
                     dir = self.direction(sp, curvature, pd_mode);
                 }
                 let first_order = curvature == Curvature::None;
@@ -950,7 +955,8 @@ impl Pronto<'_, '_, '_> {
                 // trajectory: a violation left behind meets the next stage's
                 // smaller delta, whose quadratic branch is (1/delta_factor)^2
                 // stiffer, and the steps stall
-                let converged = decrement <= tol * scale
+                let within = decrement <= tol * scale;
+                let converged = within
                     && (last_stage
                         || decrement <= s.feasibility_tolerance * scale
                         || value.smallest_margin >= 0.0);
@@ -1016,6 +1022,14 @@ impl Pronto<'_, '_, '_> {
                 }
                 self.env.iteration(&rec);
                 self.iteration += 1;
+                // An intermediate stage that had converged but for a
+                // violation ends once a full step has made the trajectory
+                // feasible: the check's direction would pass (measured,
+                // straight k_aggr 0.25, 0.5, 1: one direction fewer each,
+                // same iterations; never on turn90)
+                if !last_stage && within && gamma == 1.0 && value.smallest_margin >= 0.0 {
+                    break;
+                }
             }
             if last_stage {
                 if value.smallest_margin > sp.delta || refinements >= s.max_refinements {
@@ -1042,6 +1056,15 @@ fn next_stage(sp: &mut StageParams, s: &Settings, eps_final: f64) {
     sp.eps = (sp.eps * s.eps_factor).max(eps_final);
     sp.delta *= s.delta_factor;
 }
+
+/// Iterations taken first-order after a second-order direction was not
+/// positive definite or uphill: the next attempt would most likely fail too,
+/// and each failure costs a second-order derivative pass and sweep on top of
+/// the first-order one. Measured on turn90, k_aggr 0, 0.25, 0.5, 0.75, 1:
+/// 548, 481, 386, 445, 375 directions (345, 396, 300, 348, 276 iterations)
+/// retrying at once; 399, 401, 326, 359, 343 (344, 366, 293, 327, 307) with
+/// 4; 425, 396, 323, 380, 346 with 2. Straight never fails.
+const SECOND_ORDER_BACKOFF: usize = 4;
 
 /// How far (factor) a multiplier estimate may stray from its primal value `eps / z`.
 const DUAL_BAND: f64 = 1e3;
