@@ -392,8 +392,9 @@ fn replan(ahead: usize, disturb: impl Fn(&mut State)) -> (Outcome, Outcome, Prob
 }
 
 /// The replan converged to the optimum of the advanced problem: feasible,
-/// consistent, and the cost a cold solve of it finds.
-fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) {
+/// consistent, and the cost a cold solve of it finds. Returns that cold
+/// solve's outcome.
+fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) -> Outcome {
     assert_eq!(warm.status, Status::Converged, "{warm:?}");
     assert!((p2.time(0) - 1.0).abs() < 1e-12);
     assert_eq!(knots.len(), p2.knots());
@@ -409,6 +410,7 @@ fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) {
         again.cost,
         warm.cost
     );
+    again
 }
 
 #[test]
@@ -431,17 +433,20 @@ fn warm_started_replan_after_a_small_disturbance_takes_one_or_two_iterations() {
 #[test]
 fn warm_started_replan_after_a_large_disturbance_converges() {
     // 2 m higher and 1 m/s slower: the regulator's correction pushes the load
-    // factor out of its narrow band, so the replan reruns the continuation
-    // (16 iterations against 9 cold when measured: reported, not a speed-up)
+    // factor out of its narrow band, so the replan reruns the continuation.
+    // The disturbed problem is harder than the planned one (measured: 16
+    // iterations cold against 9), and the warm start must cost no more than
+    // a cold start of it (16 when measured: no speed-up, no loss)
     let (cold, warm, p2, knots) = replan(10, |x| {
         x[state::EZ] -= 2.0;
         x[state::EV] -= 1.0;
     });
+    let cold_same = check_replan(&warm, &p2, &knots);
     eprintln!(
-        "cold {} iterations, warm {}",
-        cold.iterations, warm.iterations
+        "planned problem cold {} iterations; disturbed problem cold {}, warm {}",
+        cold.iterations, cold_same.iterations, warm.iterations
     );
-    check_replan(&warm, &p2, &knots);
+    assert!(warm.iterations <= cold_same.iterations, "{warm:?}");
 }
 
 #[test]
