@@ -353,8 +353,9 @@ impl<'a> Workspace<'a> {
         self.log.get(..self.log_len).unwrap_or(&[])
     }
 
-    /// Shifts the stored trajectory `shift` knots earlier in time (for
-    /// receding-horizon replanning), holding the last state and input.
+    /// Shifts the stored trajectory and its regulator gains `shift` knots
+    /// earlier in time (for receding-horizon replanning), holding the last
+    /// state, input and gain.
     pub fn shift(&mut self, shift: usize) {
         let n = self.knots.len();
         if shift == 0 || n == 0 {
@@ -366,6 +367,7 @@ impl<'a> Workspace<'a> {
                 if let Some(dst) = self.knots.get_mut(k) {
                     dst.x = kn.x;
                     dst.u = kn.u;
+                    dst.k_reg = kn.k_reg;
                 }
             }
         }
@@ -1224,8 +1226,18 @@ pub fn solve(
         kn.rel = Relaxation::default();
     }
     let warm = s.warm_start && {
-        // project the stored curve onto the dynamics from the new x0
-        let ok = solver.linearise().is_ok();
+        // project the stored curve onto the dynamics from the new x0, with
+        // the stored regulator where the knots hold one (a shifted plan's:
+        // any finite K defines a valid projection, and the plan's saves a
+        // linearisation and a regulator sweep), else one along the curve
+        let stored = solver.knots.iter().take(n).all(|kn| finite(&kn.k_reg))
+            && solver.knots.iter().take(n).any(|kn| kn.k_reg.amax() > 0.0);
+        let ok = if stored {
+            solver.regulator = Some((0, n));
+            true
+        } else {
+            solver.linearise().is_ok()
+        };
         for kn in solver.knots.iter_mut().take(n + 1) {
             kn.z = State::zeros();
             kn.v = Input::zeros();
