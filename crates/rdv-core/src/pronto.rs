@@ -1388,6 +1388,26 @@ mod tests {
     use crate::scenario::Scenario;
     use std::vec;
 
+    /// Replanning's shift moves each knot's state, input and regulator gain
+    /// `shift` knots earlier and holds the last ones.
+    #[test]
+    fn shift_moves_states_inputs_and_gains() {
+        let mut knots = vec![Knot::default(); 5];
+        for (k, kn) in knots.iter_mut().enumerate() {
+            let f = k as f64 + 1.0;
+            kn.x = State::repeat(f);
+            kn.u = Input::repeat(-f);
+            kn.k_reg = Gain::repeat(10.0 * f);
+        }
+        Workspace::new(&mut knots, &mut []).shift(2);
+        for (k, kn) in knots.iter().enumerate() {
+            let f = (k + 2).min(4) as f64 + 1.0;
+            assert_eq!(kn.x, State::repeat(f), "knot {k}");
+            assert_eq!(kn.u, Input::repeat(-f), "knot {k}");
+            assert_eq!(kn.k_reg, Gain::repeat(10.0 * f), "knot {k}");
+        }
+    }
+
     /// At a converged-ish point, the directional derivative and curvature
     /// of `g(gamma) = h(P(xi + gamma zeta))` match the LQ model's.
     #[test]
