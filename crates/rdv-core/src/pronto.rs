@@ -97,11 +97,13 @@ pub struct Settings {
     /// iterations taken first-order anyway.
     pub first_order_iterations: usize,
     /// Start from the trajectory already in the workspace (projected onto the
-    /// dynamics from the new initial state) instead of SPEC 8's initial one,
-    /// and at the last barrier stage instead of `eps_initial` (replanning:
-    /// the stored trajectory solves a nearby problem). If the new initial
-    /// state violates a state constraint, the feasibility phase runs first
-    /// as in a cold start.
+    /// dynamics from the new initial state, with the regulator gains stored
+    /// with it if it has any, see [`Workspace::shift`]) instead of SPEC 8's
+    /// initial one, and, if that projection is feasible, at the last barrier
+    /// stage instead of `eps_initial` (replanning: the stored trajectory
+    /// solves a nearby problem); an infeasible one runs the whole
+    /// continuation. If the new initial state violates a state constraint,
+    /// the feasibility phase runs first as in a cold start.
     pub warm_start: bool,
 }
 
