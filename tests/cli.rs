@@ -10,6 +10,16 @@ fn rdv() -> Command {
     Command::cargo_bin("rdv").unwrap()
 }
 
+/// The run exited 0; otherwise its standard error is the failure message.
+fn assert_exit_ok(out: &std::process::Output) {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn scenarios() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
 }
@@ -31,12 +41,7 @@ fn newcomer_solve_writes_progress_summary_and_log() {
         .args(["solve", "--kaggr", "0.5"])
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_exit_ok(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stdout.contains("status          converged"), "{stdout}");
@@ -73,12 +78,7 @@ fn solve_logged(dir: &Path, name: &str, extra: &[&str]) -> (String, Vec<u8>, ser
         .args(["--summary-json", s.to_str().unwrap()])
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_exit_ok(&out);
     let summary = serde_json::from_slice(&std::fs::read(&s).unwrap()).unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     (stdout, std::fs::read(&p).unwrap(), summary)
@@ -181,12 +181,7 @@ fn sweep_equals_solve(scenario: &str, ks: &[&str], extra: &[&str]) {
         })
         .collect();
     let out = sweep.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_exit_ok(&out);
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("T_r,d"), "{table}");
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -455,12 +450,7 @@ fn scenario_and_check_commands() {
         let p = dir.path().join("s.toml");
         std::fs::write(&p, &out.stdout).unwrap();
         let chk = rdv().args(["check", p.to_str().unwrap()]).output().unwrap();
-        assert_eq!(
-            chk.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&chk.stderr)
-        );
+        assert_exit_ok(&chk);
     }
     let out = rdv().args(["scenario", "--name", "loop"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -501,12 +491,7 @@ fn solve_polish_certifies_and_logs_the_certificate() {
         .arg(&log)
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_exit_ok(&out);
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let cert = &summary["certificate"];
     assert_eq!(cert["verdict"], "certified_local_optimum", "{cert}");
