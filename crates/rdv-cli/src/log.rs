@@ -106,7 +106,8 @@ fn solver_schema() -> String {
             "iteration": {"type": "integer"}, "phase": {"type": "integer"}, "stage": {"type": "integer"},
             "eps": {"type": "number"}, "delta": {"type": "number"}, "cost": {"type": "number"},
             "barrier": {"type": "number"}, "decrement": {"type": "number"}, "step": {"type": "number"},
-            "first_order": {"type": "boolean"}, "worst_violation": {"type": "number"}
+            "first_order": {"type": "boolean"}, "worst_violation": {"type": "number"},
+            "knots": {"type": "integer"}
         }
     })
     .to_string()
@@ -260,7 +261,7 @@ pub fn mcap_bytes(sol: &Solution) -> Result<Vec<u8>, Error> {
         let v = json!({
             "iteration": r.iteration, "phase": r.phase, "stage": r.stage, "eps": num(r.eps), "delta": num(r.delta),
             "cost": num(r.cost), "barrier": num(r.barrier), "decrement": num(r.decrement), "step": num(r.step),
-            "first_order": r.first_order, "worst_violation": num(r.worst_violation),
+            "first_order": r.first_order, "worst_violation": num(r.worst_violation), "knots": r.knots,
         });
         // solver iterations have no trajectory time: logged at 0, ordered by sequence
         write(&mut w, ch_solver, r.iteration as u32, 0, &v)?;

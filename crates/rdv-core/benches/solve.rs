@@ -2,7 +2,8 @@
 //! at dt 0.1 and 0.05 (turn90 k_aggr 0.5 at both too with
 //! `RDV_BENCH_TURN90=1`: 15 to 40 s a solve); and a warm-started replan
 //! against the cold solve of the same problem (receding horizon: one second
-//! later, 0.2 m higher and 0.05 m/s slower than planned). Prints the
+//! later, 0.2 m higher and 0.05 m/s slower than planned; `replan_large`: 2 m
+//! and 1 m/s). Prints the
 //! iteration count and where one solve's time goes. Each solve runs on the
 //! calling thread, and again (`_threads2`) with the per-knot work on a pool
 //! of two worker threads (feature `parallel`).
@@ -85,43 +86,46 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     // replanning: the cold solve of the advanced problem against a warm
-    // start from the shifted plan
+    // start from the shifted plan, after a small disturbance (the shifted
+    // plan stays feasible) and a large one (repaired on a window)
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut plan = vec![Knot::default(); p.knots()];
     solve_into(&p, &settings, &mut plan, &mut log, &one);
     let ahead = 10;
-    let mut x = plan[ahead].x;
-    x[state::EZ] -= 0.2;
-    x[state::EV] -= 0.05;
-    let p2 = p.advance(ahead, &x).unwrap();
-    let mut shifted = plan.clone();
-    Workspace::new(&mut shifted, &mut []).shift(ahead);
     let warm = Settings {
         warm_start: true,
         ..settings
     };
-    let mut knots = vec![Knot::default(); p.knots()];
-    eprintln!(
-        "replan: cold {} iterations, warm {}",
-        solve_into(&p2, &settings, &mut knots, &mut log, &one),
-        {
-            knots.copy_from_slice(&shifted);
-            solve_into(&p2, &warm, &mut knots, &mut log, &one)
-        }
-    );
-    let mut g = c.benchmark_group("replan");
-    g.sample_size(10);
-    g.bench_function("cold", |b| {
-        b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log, &one))
-    });
-    g.bench_function("warm", |b| {
-        b.iter_batched_ref(
-            || shifted.clone(),
-            |k| solve_into(&p2, &warm, k, &mut log, &one),
-            BatchSize::LargeInput,
-        )
-    });
-    g.finish();
+    for (group, higher, slower) in [("replan", 0.2, 0.05), ("replan_large", 2.0, 1.0)] {
+        let mut x = plan[ahead].x;
+        x[state::EZ] -= higher;
+        x[state::EV] -= slower;
+        let p2 = p.advance(ahead, &x).unwrap();
+        let mut shifted = plan.clone();
+        Workspace::new(&mut shifted, &mut []).shift(ahead);
+        let mut knots = vec![Knot::default(); p.knots()];
+        eprintln!(
+            "{group} ({higher} m higher, {slower} m/s slower): cold {} iterations, warm {}",
+            solve_into(&p2, &settings, &mut knots, &mut log, &one),
+            {
+                knots.copy_from_slice(&shifted);
+                solve_into(&p2, &warm, &mut knots, &mut log, &one)
+            }
+        );
+        let mut g = c.benchmark_group(group);
+        g.sample_size(10);
+        g.bench_function("cold", |b| {
+            b.iter(|| solve_into(&p2, &settings, &mut knots, &mut log, &one))
+        });
+        g.bench_function("warm", |b| {
+            b.iter_batched_ref(
+                || shifted.clone(),
+                |k| solve_into(&p2, &warm, k, &mut log, &one),
+                BatchSize::LargeInput,
+            )
+        });
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench);

@@ -101,7 +101,11 @@ pub struct Settings {
     /// with it if it has any, see [`Workspace::shift`]) instead of SPEC 8's
     /// initial one, and, if that projection is feasible, at the last barrier
     /// stage instead of `eps_initial` (replanning: the stored trajectory
-    /// solves a nearby problem); an infeasible one runs the whole
+    /// solves a nearby problem). A projection that violates constraints only
+    /// near its start (a disturbance of the initial state) is first repaired
+    /// by a feasibility phase on a short window from the start (phase 1 in
+    /// the log, counted in [`Outcome::feasibility_iterations`]); one that is
+    /// still infeasible, or violates constraints further on, runs the whole
     /// continuation. If the new initial state violates a state constraint,
     /// the feasibility phase runs first as in a cold start.
     pub warm_start: bool,
@@ -214,6 +218,9 @@ pub struct IterationRecord {
     pub worst_violation: f64,
     /// Seconds since the solve started (0 without a clock).
     pub elapsed: f64,
+    /// Knots the iteration worked on: the horizon's `N + 1`, or fewer in a
+    /// feasibility phase on a window from the start.
+    pub knots: usize,
 }
 
 /// Work on one knot: `work(k, knot)` for knot index `k`.
@@ -823,6 +830,105 @@ impl Pronto<'_, '_, '_> {
         margins.iter().any(|z| matches!(z, Some(z) if *z < 0.0))
     }
 
+    /// Feasibility phase on the first `window` steps: one continuation with
+    /// the violated constraints elastic (marked again after each stage) and
+    /// the tracking cost weighted by `tracking_scale`, down to
+    /// `feasibility_eps_final` and `feasibility_tolerance`. Leaves the
+    /// horizon and the knots beyond the window as they were.
+    fn window_phase(
+        &mut self,
+        window: usize,
+        sp: &StageParams,
+        tracking_scale: f64,
+    ) -> Result<Value, Status> {
+        let (s, n) = (self.s, self.n);
+        self.phase = 1;
+        self.n = window;
+        for kn in self.knots.iter_mut().take(n + 1) {
+            kn.rel = Relaxation::default();
+        }
+        let mut fp = StageParams {
+            tracking_scale,
+            ..*sp
+        };
+        self.mark_violations();
+        let r = self.continuation(
+            &mut fp,
+            s.feasibility_eps_final.max(s.eps_final),
+            (s.feasibility_tolerance, s.feasibility_tolerance),
+            true,
+        );
+        self.stage += 1;
+        self.n = n;
+        r
+    }
+
+    /// The window a warm start's violations lie in, if they are local to
+    /// its start: one and a half times the steps to the last violated knot,
+    /// at least [`REPAIR_WINDOW`], at most a quarter of the horizon (a
+    /// violation further on, as a wind change leaves at the end, is not a
+    /// transient of the new initial state). Reads the margins the last
+    /// [`Self::evaluate`] of the current trajectory kept.
+    ///
+    /// Measured (straight k_aggr 0.5, one second into the plan, 2 m higher
+    /// and 1 m/s slower times 0.25, 0.5, 0.75, 1, 1.5; knot iterations of the
+    /// warm solve over a cold solve of the same problem): 0.18, 0.19, 0.24,
+    /// 0.26, 0.44 with these; 0.18, 0.20, -, 0.27, 0.47 with twice the
+    /// steps; 0.18, 0.19, 0.49, 0.36, 0.58 with 1.25 times; 0.24, 0.25, -,
+    /// 0.26, 0.44 with a 2 s shortest window, 0.20, 0.22, -, 0.26, 0.44 with
+    /// 5 s.
+    fn repair_window(&self) -> Option<usize> {
+        let n = self.n;
+        let last = self
+            .knots
+            .iter()
+            .take(n + 1)
+            .rposition(|kn| kn.margins.iter().any(|z| *z <= 0.0))?;
+        let shortest = (REPAIR_WINDOW / self.p.dt) as usize;
+        let window = (3 * (last + 1) / 2).max(shortest).min(n);
+        (window <= n / 4).then_some(window)
+    }
+
+    /// Repairs a warm start whose projection violates constraints near its
+    /// start: the feasibility phase on `window` at full tracking (the
+    /// problem itself there, the violated constraints elastic), then the
+    /// rest of the stored curve projected again from the window's new end
+    /// (with the stored gains). Returns the smallest margin of the result.
+    fn repair(&mut self, window: usize, sp: &StageParams) -> Result<f64, Status> {
+        let Some(old) = self.knots.get(window).map(|kn| kn.x) else {
+            return Ok(f64::NEG_INFINITY);
+        };
+        let r = self.window_phase(window, sp, 1.0);
+        for kn in self.knots.iter_mut() {
+            kn.rel = Relaxation::default();
+        }
+        // also after a budget ended the phase: the result must be a trajectory
+        self.reproject_from(window, &old);
+        r.map(|_| self.evaluate(sp, false).smallest_margin)
+    }
+
+    /// Projects the current curve again from knot `from` on, after the
+    /// trajectory up to `from` changed (`old`: the state there before), with
+    /// the regulator gains the knots hold.
+    fn reproject_from(&mut self, from: usize, old: &State) {
+        let (p, n) = (self.p, self.n);
+        self.linearised = None;
+        let Some(mut x) = self.knots.get(from).map(|kn| kn.x) else {
+            return;
+        };
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n).skip(from) {
+            // the curve's own state is the reference; at `from` it was replaced
+            let alpha = if k == from { *old } else { kn.x };
+            let u = kn.u - kn.k_reg * (x - alpha);
+            kn.x = x;
+            kn.u = u;
+            x = step(&p.model, &x, &u, p.dt);
+        }
+        if let Some(kn) = self.knots.get_mut(n) {
+            kn.x = x;
+        }
+    }
+
     /// Rolls `u` out from the state at knot `from` to the end of the grid.
     fn roll_from(&mut self, from: usize, u: &Input) {
         let (p, n) = (self.p, self.n);
@@ -1019,6 +1125,7 @@ impl Pronto<'_, '_, '_> {
                     first_order,
                     worst_violation: value.worst_violation,
                     elapsed: self.elapsed(),
+                    knots: self.n + 1,
                 };
                 if let Some(slot) = self.log.get_mut(self.log_len) {
                     *slot = rec;
@@ -1075,6 +1182,10 @@ const DUAL_BAND: f64 = 1e3;
 
 /// Initial length of the feasibility phase's window \[s\].
 const FEASIBILITY_WINDOW: f64 = 10.0;
+
+/// Shortest window \[s\] on which a warm start's violations are repaired
+/// (see `Pronto::repair_window`).
+const REPAIR_WINDOW: f64 = 3.0;
 
 /// Relative extra room given to a bound the initial state forces into
 /// violation, beyond the least violation the feasibility phase found.
@@ -1264,12 +1375,24 @@ pub fn solve(
     if warm && !forced {
         // A feasible warm start is near the solution of this problem: resume
         // at the last barrier stage, with delta inside the smallest margin so
-        // the barrier starts in its log branch. An infeasible one (the
-        // disturbance pushed a constraint over) runs the whole continuation:
-        // at the last stage's small eps a violation is cheap until delta
-        // shrinks, and then stiff (measured: 2 to 5 times the cold iterations).
-        let margin = solver.evaluate(&sp, false).smallest_margin;
-        if margin > 0.0 {
+        // the barrier starts in its log branch. Resuming there from an
+        // infeasible one costs more than a cold start: at the last stage's
+        // small eps a violation is cheap until delta shrinks, and then stiff
+        // (measured: 2 to 5 times the cold iterations). A disturbance of the
+        // initial state mostly violates constraints in the first seconds (2 m
+        // and 1 m/s: the load factor, in 3.3 s): repaired on a short window,
+        // the warm start is feasible again. Otherwise (or if that fails) the
+        // whole continuation runs.
+        let mut margin = solver.evaluate(&sp, false).smallest_margin;
+        if let Some(window) = solver.repair_window().filter(|_| margin <= 0.0) {
+            match solver.repair(window, &sp) {
+                Ok(m) => margin = m,
+                Err(st @ (Status::IterationLimit | Status::TimeLimit)) => result = Err(st),
+                Err(_) => {}
+            }
+            out.feasibility_iterations = solver.iteration;
+        }
+        if margin > 0.0 && result.is_ok() {
             sp.eps = s.eps_final;
             sp.delta = (0.5 * margin).min(s.delta_initial);
         }
@@ -1279,25 +1402,9 @@ pub fn solve(
         // trajectory has recovered at its end: the violation the initial
         // state forces is a transient, and a short window is cheap and well
         // conditioned.
-        solver.phase = 1;
         let mut window = ((FEASIBILITY_WINDOW / problem.dt) as usize).clamp(1, n);
         loop {
-            solver.n = window;
-            for kn in solver.knots.iter_mut().take(n + 1) {
-                kn.rel = Relaxation::default();
-            }
-            let mut fp = StageParams {
-                tracking_scale: s.feasibility_tracking_scale,
-                ..sp
-            };
-            solver.mark_violations();
-            let r = solver.continuation(
-                &mut fp,
-                s.feasibility_eps_final.max(s.eps_final),
-                (s.feasibility_tolerance, s.feasibility_tolerance),
-                true,
-            );
-            solver.stage += 1;
+            let r = solver.window_phase(window, &sp, s.feasibility_tracking_scale);
             if let Err(st) = r {
                 result = Err(st);
                 break;
@@ -1308,7 +1415,6 @@ pub fn solve(
             window = (2 * window).min(n);
         }
         out.feasibility_iterations = solver.iteration;
-        solver.n = n;
         if result.is_ok() {
             solver.shift_bounds(window);
         }

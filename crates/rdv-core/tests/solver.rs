@@ -368,11 +368,20 @@ fn settings_out_of_range_are_named_and_nothing_is_computed() {
     assert!(Settings::default().validate().is_ok());
 }
 
+/// The solver's work in knot iterations: the knots each iteration worked on,
+/// summed (a feasibility phase on a window iterates on fewer).
+fn knot_iterations(log: &[IterationRecord]) -> usize {
+    log.iter().map(|r| r.knots).sum()
+}
+
 /// A receding-horizon replan: solve, fly `ahead` knots of the plan, meet a
 /// disturbance, re-solve the advanced problem from the measured state,
-/// warm-started from the shifted plan. Returns (cold, warm) outcomes and the
-/// replanned problem and trajectory.
-fn replan(ahead: usize, disturb: impl Fn(&mut State)) -> (Outcome, Outcome, Problem, Vec<Knot>) {
+/// warm-started from the shifted plan. Returns (cold, warm) outcomes, the
+/// replanned problem and trajectory, and the warm solve's knot iterations.
+fn replan(
+    ahead: usize,
+    disturb: impl Fn(&mut State),
+) -> (Outcome, Outcome, Problem, Vec<Knot>, usize) {
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
     let mut log = vec![IterationRecord::default(); 4000];
@@ -388,13 +397,14 @@ fn replan(ahead: usize, disturb: impl Fn(&mut State)) -> (Outcome, Outcome, Prob
     };
     let warm = solve(&p2, &warm_settings, &mut ws, &mut Silent);
     let out = ws.knots().to_vec();
-    (cold, warm, p2, out)
+    let work = knot_iterations(ws.log());
+    (cold, warm, p2, out, work)
 }
 
 /// The replan converged to the optimum of the advanced problem: feasible,
 /// consistent, and the cost a cold solve of it finds. Returns that cold
-/// solve's outcome.
-fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) -> Outcome {
+/// solve.
+fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) -> Solved {
     assert_eq!(warm.status, Status::Converged, "{warm:?}");
     assert!((p2.time(0) - 1.0).abs() < 1e-12);
     assert_eq!(knots.len(), p2.knots());
@@ -402,12 +412,12 @@ fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) -> Outcome {
     assert!(dynamics_gap(p2, knots) < 1e-9);
     let report = ConstraintReport::new(p2, knots);
     assert!(report.stats.iter().all(|st| st.violated_knots == 0));
-    let again = run_problem(*p2, &Settings::default(), &mut Silent).outcome;
-    assert_eq!(again.status, Status::Converged);
+    let again = run_problem(*p2, &Settings::default(), &mut Silent);
+    assert_eq!(again.outcome.status, Status::Converged);
     assert!(
-        (again.cost - warm.cost).abs() < 1e-6 * again.cost,
+        (again.outcome.cost - warm.cost).abs() < 1e-6 * again.outcome.cost,
         "cold {} warm {}",
-        again.cost,
+        again.outcome.cost,
         warm.cost
     );
     again
@@ -417,7 +427,7 @@ fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) -> Outcome {
 fn warm_started_replan_after_a_small_disturbance_takes_one_or_two_iterations() {
     // one second later, 0.2 m higher and 0.05 m/s slower than planned: the
     // shifted plan stays feasible, and the replan resumes at the last stage
-    let (cold, warm, p2, knots) = replan(10, |x| {
+    let (cold, warm, p2, knots, _) = replan(10, |x| {
         x[state::EZ] -= 0.2;
         x[state::EV] -= 0.05;
     });
@@ -431,22 +441,97 @@ fn warm_started_replan_after_a_small_disturbance_takes_one_or_two_iterations() {
 }
 
 #[test]
-fn warm_started_replan_after_a_large_disturbance_converges() {
+fn warm_started_replan_after_a_large_disturbance_repairs_the_first_seconds() {
     // 2 m higher and 1 m/s slower: the regulator's correction pushes the load
-    // factor out of its narrow band, so the replan reruns the continuation.
-    // The disturbed problem is harder than the planned one (measured: 16
-    // iterations cold against 9), and the warm start must cost no more than
-    // a cold start of it (16 when measured: no speed-up, no loss)
-    let (cold, warm, p2, knots) = replan(10, |x| {
+    // factor out of its narrow band in the first seconds. The disturbed
+    // problem is harder than the planned one (measured: 16 iterations cold
+    // against 9). The warm start is repaired on a window from the start
+    // (feasibility iterations on a few dozen knots) and resumes at the last
+    // stage: measured 5313 knot iterations against 20848 for a cold solve of
+    // the same problem (25 %)
+    let (cold, warm, p2, knots, work) = replan(10, |x| {
         x[state::EZ] -= 2.0;
         x[state::EV] -= 1.0;
     });
     let cold_same = check_replan(&warm, &p2, &knots);
+    let cold_work = knot_iterations(&cold_same.log);
     eprintln!(
-        "planned problem cold {} iterations; disturbed problem cold {}, warm {}",
-        cold.iterations, cold_same.iterations, warm.iterations
+        "planned problem cold {} iterations; disturbed problem cold {} ({} knot iterations), \
+         warm {} of which {} on the window ({} knot iterations)",
+        cold.iterations,
+        cold_same.outcome.iterations,
+        cold_work,
+        warm.iterations,
+        warm.feasibility_iterations,
+        work
     );
-    assert!(warm.iterations <= cold_same.iterations, "{warm:?}");
+    assert!(warm.feasibility_iterations > 0, "{warm:?}");
+    // at most 5 iterations on the whole horizon, as a feasible warm start
+    assert!(
+        warm.iterations - warm.feasibility_iterations <= 5,
+        "{warm:?}"
+    );
+    assert!(10 * work < 3 * cold_work, "warm {work} cold {cold_work}");
+}
+
+#[test]
+fn a_budget_that_ends_the_warm_start_repair_still_returns_a_trajectory() {
+    // the large disturbance's repair takes 27 iterations: stop it after 5
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 4000];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    solve(&p, &Settings::default(), &mut ws, &mut Silent);
+    let mut x = ws.knots()[10].x;
+    x[state::EZ] -= 2.0;
+    x[state::EV] -= 1.0;
+    let p2 = p.advance(10, &x).unwrap();
+    ws.shift(10);
+    let settings = Settings {
+        warm_start: true,
+        max_iterations: 5,
+        ..Settings::default()
+    };
+    let out = solve(&p2, &settings, &mut ws, &mut Silent);
+    assert_eq!(out.status, Status::IterationLimit, "{out:?}");
+    assert_eq!(out.feasibility_iterations, 5, "{out:?}");
+    assert!(ws
+        .log()
+        .iter()
+        .all(|r| r.phase == 1 && r.knots < p2.knots() / 4));
+    let knots = ws.knots();
+    assert!((knots[0].x - p2.x0).amax() == 0.0);
+    assert!(dynamics_gap(&p2, knots) < 1e-9);
+}
+
+#[test]
+fn warm_started_replan_after_a_wind_change_runs_the_continuation() {
+    // wind 1 m/s stronger from the north: the shifted plan ends below the
+    // ground (e_z > 0 from 110 s, 21 s before the horizon ends), not a
+    // transient of the initial state, so no window repair; the warm start
+    // converges to the cold solution in no more iterations
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 4000];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    solve(&p, &Settings::default(), &mut ws, &mut Silent);
+    let ahead = 10;
+    let mut p2 = p.advance(ahead, &ws.knots()[ahead].x).unwrap();
+    p2.model.wind.north += 1.0;
+    ws.shift(ahead);
+    let warm_settings = Settings {
+        warm_start: true,
+        ..Settings::default()
+    };
+    let warm = solve(&p2, &warm_settings, &mut ws, &mut Silent);
+    let out = ws.knots().to_vec();
+    let cold_same = check_replan(&warm, &p2, &out);
+    eprintln!(
+        "wind change: cold {} iterations, warm {}",
+        cold_same.outcome.iterations, warm.iterations
+    );
+    assert_eq!(warm.feasibility_iterations, 0, "{warm:?}");
+    assert!(warm.iterations <= cold_same.outcome.iterations, "{warm:?}");
 }
 
 #[test]

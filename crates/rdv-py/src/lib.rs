@@ -50,7 +50,7 @@ fn solution_data(sol: &Solution) -> Value {
         .map(|r| {
             json!({"iteration": r.iteration, "phase": r.phase, "stage": r.stage, "eps": r.eps, "delta": r.delta,
                    "cost": num(r.cost), "barrier": num(r.barrier), "decrement": num(r.decrement), "step": r.step,
-                   "first_order": r.first_order, "worst_violation": num(r.worst_violation)})
+                   "first_order": r.first_order, "worst_violation": num(r.worst_violation), "knots": r.knots})
         })
         .collect();
     json!({
