@@ -5,7 +5,10 @@ For every row (scenario, k_aggr, dt) it runs `rdv solve` and
 `bench/casadi_ref.py` as separate processes on this machine, one after the
 other, and prints a table: solver time (the solver call only) and whole
 process time, iterations, cost, rendezvous time, worst violation, peak
-resident memory, and the time ratios CasADi / rdv. rdv runs on one thread
+resident memory, and the time ratios CasADi / rdv. rdv's times are the
+median of `--repeat` runs (5; fastest and slowest in brackets: this
+machine's speed wanders), which must all give the same solution to the
+last bit; IPOPT's are one run (a turn90 solve takes many minutes). rdv runs on one thread
 for the ratios (as IPOPT with MUMPS does) and again on two (`--threads 2`,
 its per-knot work on both cores; the same solution to the last bit, which
 the script checks). The two implementations
@@ -27,6 +30,7 @@ import argparse
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -37,16 +41,26 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = {"straight": ROOT / "scenarios/straight.toml", "turn90": ROOT / "scenarios/turn90.toml"}
 
 
-def rdv_row(rdv, scenario, k, dt, tmp, threads=1):
+def rdv_row(rdv, scenario, k, dt, tmp, threads=1, repeat=1):
+    """`rdv solve` `repeat` times: median times (and the spread of the solve
+    time), the largest peak RSS; every run must give the same solution."""
     summary = tmp / "summary.json"
     cmd = [rdv, "solve", "--scenario", SCENARIOS[scenario], "--kaggr", str(k), "--dt", str(dt),
            "--threads", str(threads), "--quiet", "--out", tmp / "log.mcap", "--summary-json", summary]
-    _, wall, rss = timed(cmd)
-    s = json.loads(summary.read_text())
+    runs = []
+    for _ in range(repeat):
+        _, wall, rss = timed(cmd)
+        runs.append((json.loads(summary.read_text()), wall, rss))
+    s = runs[0][0]
+    for other, _, _ in runs[1:]:
+        if (other["cost"], other["iterations"]) != (s["cost"], s["iterations"]):
+            sys.exit(f"{scenario} k={k} dt={dt}: rdv runs differ ({other['cost']!r} against {s['cost']!r})")
+    solve = sorted(r[0]["solve_time_s"] for r in runs)
     worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
-    return dict(solve=s["solve_time_s"], process=wall, iterations=s["iterations"], cost=s["cost"],
-                rendezvous=s["rendezvous_time_s"], worst=worst, rss=rss, status=s["status"],
-                knots=s["knots"], workspace=s["workspace_bytes"])
+    return dict(solve=statistics.median(solve), solve_min=solve[0], solve_max=solve[-1],
+                process=statistics.median(r[1] for r in runs), iterations=s["iterations"], cost=s["cost"],
+                rendezvous=s["rendezvous_time_s"], worst=worst, rss=max(r[2] for r in runs),
+                status=s["status"], knots=s["knots"], workspace=s["workspace_bytes"], runs=len(runs))
 
 
 def casadi_row(python, scenario, k, dt):
@@ -74,6 +88,11 @@ def timed(cmd):
     return out, wall, usage.ru_maxrss / 1024.0
 
 
+def spread(r):
+    """Median solve time with the fastest and slowest run."""
+    return f"{r['solve']:.3f} [{r['solve_min']:.3f}, {r['solve_max']:.3f}]"
+
+
 def fmt_worst(w):
     name, v = w
     return "none" if v <= 0 else f"{name} {v:.3g}"
@@ -87,6 +106,7 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-casadi", action="store_true", help="rdv rows and scaling only")
     ap.add_argument("--json", help="also write the rows to this file")
+    ap.add_argument("--repeat", type=int, default=5, help="rdv runs per row (median reported)")
     args = ap.parse_args()
     rows = [("straight", k, 0.1) for k in (0.0, 0.5, 1.0)]
     if not args.quick:
@@ -97,8 +117,8 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         for scenario, k, dt in rows:
-            r = rdv_row(args.rdv, scenario, k, dt, tmp)
-            r2 = rdv_row(args.rdv, scenario, k, dt, tmp, threads=2)
+            r = rdv_row(args.rdv, scenario, k, dt, tmp, repeat=args.repeat)
+            r2 = rdv_row(args.rdv, scenario, k, dt, tmp, threads=2, repeat=args.repeat)
             if (r2["cost"], r2["iterations"]) != (r["cost"], r["iterations"]):
                 sys.exit(f"{scenario} k={k} dt={dt}: rdv on 2 threads differs from 1 thread")
             c = None if args.no_casadi else casadi_row(args.python, scenario, k, dt)
@@ -107,10 +127,11 @@ def main():
                   + ("" if c is None else f", CasADi {c['solve']:.2f} s"), file=sys.stderr)
         scaling = []
         for dt in (0.2, 0.1, 0.05, 0.025):
-            r = rdv_row(args.rdv, "straight", 0.5, dt, tmp)
+            r = rdv_row(args.rdv, "straight", 0.5, dt, tmp, repeat=args.repeat)
             scaling.append(dict(dt=dt, **r))
 
-    print("rdv on 1 thread (the ratios) and on 2 (rdv solve 2t); IPOPT as CasADi runs it")
+    print(f"rdv on 1 thread (the ratios) and on 2 (rdv solve 2t), median of {args.repeat} runs"
+          " [fastest, slowest]; IPOPT as CasADi runs it, one run")
     print("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv solve 2t [s] | rdv process [s] | rdv its | rdv cost"
           " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB] | IPOPT solve [s] | IPOPT process [s]"
           " | IPOPT its | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB]"
@@ -118,8 +139,9 @@ def main():
     print("|" + "---|" * 23)
     for row in results:
         r, c = row["rdv"], row["casadi"]
-        line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {r['solve']:.3f}"
-                f" | {row['rdv_threads2']['solve']:.3f} | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
+        r2 = row["rdv_threads2"]
+        line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {spread(r)}"
+                f" | {spread(r2)} | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
                 f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
         if c is None:
             line += " |" + " - |" * 11
