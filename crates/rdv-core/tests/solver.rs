@@ -374,14 +374,30 @@ fn knot_iterations(log: &[IterationRecord]) -> usize {
     log.iter().map(|r| r.knots).sum()
 }
 
-/// A receding-horizon replan: solve, fly `ahead` knots of the plan, meet a
-/// disturbance, re-solve the advanced problem from the measured state,
-/// warm-started from the shifted plan. Returns (cold, warm) outcomes, the
-/// replanned problem and trajectory, and the warm solve's knot iterations.
-fn replan(
-    ahead: usize,
+/// A receding-horizon replan and what it gave.
+struct Replan {
+    /// The cold solve of the planned problem.
+    cold: Outcome,
+    /// The warm-started solve of the replanned problem.
+    warm: Outcome,
+    /// The replanned problem.
+    problem: Problem,
+    /// Its trajectory.
+    knots: Vec<Knot>,
+    /// The warm solve's iteration log.
+    log: Vec<IterationRecord>,
+}
+
+/// A receding-horizon replan: solve, fly 10 knots of the plan, meet a
+/// disturbance of the state (`disturb`) and of the problem (`change`, e.g.
+/// the wind), re-solve the advanced problem from the measured state with
+/// `settings` (`warm_start` set), warm-started from the shifted plan.
+fn replan_with(
+    settings: Settings,
     disturb: impl Fn(&mut State),
-) -> (Outcome, Outcome, Problem, Vec<Knot>, usize) {
+    change: impl Fn(&mut Problem),
+) -> Replan {
+    let ahead = 10;
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
     let mut log = vec![IterationRecord::default(); 4000];
@@ -389,16 +405,26 @@ fn replan(
     let cold = solve(&p, &Settings::default(), &mut ws, &mut Silent);
     let mut x = ws.knots()[ahead].x;
     disturb(&mut x);
-    let p2 = p.advance(ahead, &x).unwrap();
+    let mut p2 = p.advance(ahead, &x).unwrap();
+    change(&mut p2);
     ws.shift(ahead);
     let warm_settings = Settings {
         warm_start: true,
-        ..Settings::default()
+        ..settings
     };
     let warm = solve(&p2, &warm_settings, &mut ws, &mut Silent);
-    let out = ws.knots().to_vec();
-    let work = knot_iterations(ws.log());
-    (cold, warm, p2, out, work)
+    Replan {
+        cold,
+        warm,
+        problem: p2,
+        knots: ws.knots().to_vec(),
+        log: ws.log().to_vec(),
+    }
+}
+
+/// [`replan_with`] the default settings and the state disturbed only.
+fn replan(disturb: impl Fn(&mut State)) -> Replan {
+    replan_with(Settings::default(), disturb, |_| {})
 }
 
 /// The replan converged to the optimum of the advanced problem: feasible,
@@ -427,17 +453,17 @@ fn check_replan(warm: &Outcome, p2: &Problem, knots: &[Knot]) -> Solved {
 fn warm_started_replan_after_a_small_disturbance_takes_one_or_two_iterations() {
     // one second later, 0.2 m higher and 0.05 m/s slower than planned: the
     // shifted plan stays feasible, and the replan resumes at the last stage
-    let (cold, warm, p2, knots, _) = replan(10, |x| {
+    let r = replan(|x| {
         x[state::EZ] -= 0.2;
         x[state::EV] -= 0.05;
     });
-    assert_eq!(cold.status, Status::Converged);
+    assert_eq!(r.cold.status, Status::Converged);
     eprintln!(
         "cold {} iterations, warm {}",
-        cold.iterations, warm.iterations
+        r.cold.iterations, r.warm.iterations
     );
-    assert!(warm.iterations <= 2, "{warm:?}");
-    check_replan(&warm, &p2, &knots);
+    assert!(r.warm.iterations <= 2, "{:?}", r.warm);
+    check_replan(&r.warm, &r.problem, &r.knots);
 }
 
 #[test]
@@ -449,16 +475,17 @@ fn warm_started_replan_after_a_large_disturbance_repairs_the_first_seconds() {
     // (feasibility iterations on a few dozen knots) and resumes at the last
     // stage: measured 5313 knot iterations against 20848 for a cold solve of
     // the same problem (25 %)
-    let (cold, warm, p2, knots, work) = replan(10, |x| {
+    let r = replan(|x| {
         x[state::EZ] -= 2.0;
         x[state::EV] -= 1.0;
     });
-    let cold_same = check_replan(&warm, &p2, &knots);
+    let (warm, work) = (r.warm, knot_iterations(&r.log));
+    let cold_same = check_replan(&warm, &r.problem, &r.knots);
     let cold_work = knot_iterations(&cold_same.log);
     eprintln!(
         "planned problem cold {} iterations; disturbed problem cold {} ({} knot iterations), \
          warm {} of which {} on the window ({} knot iterations)",
-        cold.iterations,
+        r.cold.iterations,
         cold_same.outcome.iterations,
         cold_work,
         warm.iterations,
@@ -477,31 +504,27 @@ fn warm_started_replan_after_a_large_disturbance_repairs_the_first_seconds() {
 #[test]
 fn a_budget_that_ends_the_warm_start_repair_still_returns_a_trajectory() {
     // the large disturbance's repair takes 27 iterations: stop it after 5
-    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-    let mut knots = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 4000];
-    let mut ws = Workspace::new(&mut knots, &mut log);
-    solve(&p, &Settings::default(), &mut ws, &mut Silent);
-    let mut x = ws.knots()[10].x;
-    x[state::EZ] -= 2.0;
-    x[state::EV] -= 1.0;
-    let p2 = p.advance(10, &x).unwrap();
-    ws.shift(10);
-    let settings = Settings {
-        warm_start: true,
+    let budget = Settings {
         max_iterations: 5,
         ..Settings::default()
     };
-    let out = solve(&p2, &settings, &mut ws, &mut Silent);
+    let r = replan_with(
+        budget,
+        |x| {
+            x[state::EZ] -= 2.0;
+            x[state::EV] -= 1.0;
+        },
+        |_| {},
+    );
+    let (out, p2) = (r.warm, r.problem);
     assert_eq!(out.status, Status::IterationLimit, "{out:?}");
     assert_eq!(out.feasibility_iterations, 5, "{out:?}");
-    assert!(ws
-        .log()
+    assert!(r
+        .log
         .iter()
-        .all(|r| r.phase == 1 && r.knots < p2.knots() / 4));
-    let knots = ws.knots();
-    assert!((knots[0].x - p2.x0).amax() == 0.0);
-    assert!(dynamics_gap(&p2, knots) < 1e-9);
+        .all(|rec| rec.phase == 1 && rec.knots < p2.knots() / 4));
+    assert!((r.knots[0].x - p2.x0).amax() == 0.0);
+    assert!(dynamics_gap(&p2, &r.knots) < 1e-9);
 }
 
 #[test]
@@ -510,22 +533,9 @@ fn warm_started_replan_after_a_wind_change_runs_the_continuation() {
     // ground (e_z > 0 from 110 s, 21 s before the horizon ends), not a
     // transient of the initial state, so no window repair; the warm start
     // converges to the cold solution in no more iterations
-    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-    let mut knots = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 4000];
-    let mut ws = Workspace::new(&mut knots, &mut log);
-    solve(&p, &Settings::default(), &mut ws, &mut Silent);
-    let ahead = 10;
-    let mut p2 = p.advance(ahead, &ws.knots()[ahead].x).unwrap();
-    p2.model.wind.north += 1.0;
-    ws.shift(ahead);
-    let warm_settings = Settings {
-        warm_start: true,
-        ..Settings::default()
-    };
-    let warm = solve(&p2, &warm_settings, &mut ws, &mut Silent);
-    let out = ws.knots().to_vec();
-    let cold_same = check_replan(&warm, &p2, &out);
+    let r = replan_with(Settings::default(), |_| {}, |p| p.model.wind.north += 1.0);
+    let warm = r.warm;
+    let cold_same = check_replan(&warm, &r.problem, &r.knots);
     eprintln!(
         "wind change: cold {} iterations, warm {}",
         cold_same.outcome.iterations, warm.iterations
