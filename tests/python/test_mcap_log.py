@@ -86,6 +86,18 @@ def test_state_messages_carry_every_signal(run):
     assert abs(msgs[1]["t"] - summary["dt_s"]) < 1e-12
 
 
+def test_solver_messages_validate_and_say_what_they_worked_on(run):
+    log, summary = run
+    with open(log, "rb") as f:
+        pairs = [(s, json.loads(m.data)) for s, _, m in make_reader(f).iter_messages(topics=["/rdv/solver"])]
+    validator = jsonschema.Draft202012Validator(json.loads(pairs[0][0].data))
+    for _, msg in pairs:
+        validator.validate(msg)
+        # the straight scenario needs no feasibility phase: every iteration on the whole horizon
+        assert (msg["phase"], msg["knots"]) == (2, summary["knots"]), msg
+    assert [m["iteration"] for _, m in pairs] == list(range(summary["iterations"]))
+
+
 def test_inspect_agrees(run):
     log, summary = run
     out = subprocess.run([RDV, "inspect", str(log)], check=True, capture_output=True, text=True).stdout

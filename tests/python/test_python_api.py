@@ -46,7 +46,8 @@ def test_read_mcap_equals_the_solution(solved, tmp_path):
     for k, v in solved.constraint_margins.items():
         assert np.array_equal(v, back.constraint_margins[k], equal_nan=True), k
     assert back.cost == solved.cost
-    assert len(back.iterations) == len(solved.iterations)
+    # the iteration log, field for field (the MCAP messages and the module's own)
+    assert back.iterations == solved.iterations
     # and the in-memory solution writes the same log as the CLI
     mine = tmp_path / "c.mcap"
     solved.to_mcap(mine)
