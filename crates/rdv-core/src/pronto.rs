@@ -700,6 +700,14 @@ impl Pronto<'_, '_, '_> {
     /// The projection `P(x + gamma z, u + gamma v)` into the trial arrays
     /// (SPEC 9, step 1); `false` if it leaves the finite numbers.
     fn project(&mut self, gamma: f64) -> bool {
+        self.project_curve(|_, kn| (kn.x + kn.z * gamma, kn.u + kn.v * gamma))
+    }
+
+    /// The projection `P(alpha, mu)` (SPEC 9, step 1) of the curve
+    /// `curve(k, knot) = (alpha_k, mu_k)` into the trial arrays, with the
+    /// regulator gains the knots hold; `false` if it leaves the finite
+    /// numbers.
+    fn project_curve(&mut self, curve: impl Fn(usize, &Knot) -> (State, Input)) -> bool {
         let (p, n) = (self.p, self.n);
         let mut x = p.x0;
         for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
@@ -708,8 +716,7 @@ impl Pronto<'_, '_, '_> {
                 kn.ut = kn.u;
                 break;
             }
-            let alpha = kn.x + kn.z * gamma;
-            let mu = kn.u + kn.v * gamma;
+            let (alpha, mu) = curve(k, kn);
             let u = mu - kn.k_reg * (x - alpha);
             kn.ut = u;
             x = step(&p.model, &x, &u, p.dt);
@@ -893,7 +900,8 @@ impl Pronto<'_, '_, '_> {
     /// start: the feasibility phase on `window` at full tracking (the
     /// problem itself there, the violated constraints elastic), then the
     /// rest of the stored curve projected again from the window's new end
-    /// (with the stored gains). Returns the smallest margin of the result.
+    /// (with the stored gains). Returns the smallest margin of the result
+    /// (`-inf` if that projection left the finite numbers).
     fn repair(&mut self, window: usize, sp: &StageParams) -> Result<f64, Status> {
         let Some(old) = self.knots.get(window).map(|kn| kn.x) else {
             return Ok(f64::NEG_INFINITY);
@@ -902,31 +910,21 @@ impl Pronto<'_, '_, '_> {
         for kn in self.knots.iter_mut() {
             kn.rel = Relaxation::default();
         }
-        // also after a budget ended the phase: the result must be a trajectory
-        self.reproject_from(window, &old);
-        r.map(|_| self.evaluate(sp, false).smallest_margin)
-    }
-
-    /// Projects the current curve again from knot `from` on, after the
-    /// trajectory up to `from` changed (`old`: the state there before), with
-    /// the regulator gains the knots hold.
-    fn reproject_from(&mut self, from: usize, old: &State) {
-        let (p, n) = (self.p, self.n);
-        self.linearised = None;
-        let Some(mut x) = self.knots.get(from).map(|kn| kn.x) else {
-            return;
-        };
-        for (k, kn) in self.knots.iter_mut().enumerate().take(n).skip(from) {
-            // the curve's own state is the reference; at `from` it was replaced
-            let alpha = if k == from { *old } else { kn.x };
-            let u = kn.u - kn.k_reg * (x - alpha);
-            kn.x = x;
-            kn.u = u;
-            x = step(&p.model, &x, &u, p.dt);
+        // also after a budget ended the phase: the result must be a
+        // trajectory. The window's trajectory projects onto itself; beyond
+        // it the stored curve is the reference (at the window's end, the
+        // state it had there)
+        let projected = self.project_curve(|k, kn| (if k == window { old } else { kn.x }, kn.u));
+        if projected {
+            self.accept();
         }
-        if let Some(kn) = self.knots.get_mut(n) {
-            kn.x = x;
-        }
+        r.map(|_| {
+            if projected {
+                self.evaluate(sp, false).smallest_margin
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
     }
 
     /// Rolls `u` out from the state at knot `from` to the end of the grid.
