@@ -8,12 +8,12 @@ process time, iterations, cost, rendezvous time, worst violation, peak
 resident memory, and the time ratios CasADi / rdv. rdv's times are the
 median of `--repeat` runs (5; fastest and slowest in brackets: this
 machine's speed wanders), which must all give the same solution to the
-last bit; IPOPT's are one run (a turn90 solve takes many minutes). rdv runs on one thread
-for the ratios (as IPOPT with MUMPS does) and again on two (`--threads 2`,
-its per-knot work on both cores; the same solution to the last bit, which
-the script checks). The two implementations
-agreeing (cost within 1 %, rendezvous within 0.5 s) is also a correctness
-check of rdv; a row that does not is flagged.
+last bit; IPOPT's are one run (a turn90 solve takes many minutes). rdv
+runs on one thread for the ratios (as IPOPT with MUMPS does) and again on
+two (`--threads 2`, its per-knot work on both cores; the same solution to
+the last bit, which the script checks). The two implementations agreeing
+(cost within 1 %, rendezvous within 0.5 s) is also a correctness check of
+rdv; a row that does not is flagged.
 
 Then the scaling of rdv's solve time with the number of knots (dt 0.2, 0.1,
 0.05, 0.025 on the straight scenario, k_aggr 0.5) with the fitted exponent.
