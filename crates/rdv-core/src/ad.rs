@@ -465,6 +465,73 @@ impl<const N: usize> Div<f64> for Dual2<N> {
     }
 }
 
+/// A column colouring of a Jacobian's sparsity pattern for compressed
+/// forward-mode differentiation (Curtis, Powell and Reid 1974): columns
+/// that no row shares get the same colour, so seeding one dual direction
+/// per colour (column `c` as [`Dual::var`]`(y_c, colour[c])`) gives every
+/// row's whole gradient in `colours` directions instead of `C`: the entry
+/// of row `j` and column `c` is the row's derivative in direction
+/// `colour[c]`, for every `c` the row depends on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Colouring<const C: usize> {
+    /// The colour (dual direction) of each column.
+    pub colour: [usize; C],
+    /// Number of colours used.
+    pub colours: usize,
+}
+
+impl<const C: usize> Colouring<C> {
+    /// Greedy colouring, column by column, of the pattern whose row `j`
+    /// depends on the columns in the bit mask `rows[j]` (bit `c` is column
+    /// `c`; `C <= 32`): each column takes the smallest colour that no
+    /// column sharing a row with it has. A `const fn`, so that a colouring
+    /// of a fixed pattern sizes dual numbers at compile time.
+    pub const fn greedy(rows: &[u32]) -> Self {
+        let mut colour = [0usize; C];
+        let mut colours = 0;
+        let mut c = 0;
+        while c < C {
+            // colours taken by the columns before c that share a row with it
+            let mut taken = 0u64;
+            let mut j = 0;
+            while j < rows.len() {
+                if rows[j] & (1 << c) != 0 {
+                    let mut d = 0;
+                    while d < c {
+                        if rows[j] & (1 << d) != 0 {
+                            taken |= 1 << colour[d];
+                        }
+                        d += 1;
+                    }
+                }
+                j += 1;
+            }
+            let mut k = 0;
+            while taken & (1 << k) != 0 {
+                k += 1;
+            }
+            colour[c] = k;
+            if k + 1 > colours {
+                colours = k + 1;
+            }
+            c += 1;
+        }
+        Self { colour, colours }
+    }
+
+    /// Whether no row of `rows` depends on two columns of the same colour
+    /// (what makes the compressed gradients exact).
+    pub fn separates(&self, rows: &[u32]) -> bool {
+        rows.iter().all(|&row| {
+            (0..C).all(|a| {
+                (a + 1..C).all(|b| {
+                    row & (1 << a) == 0 || row & (1 << b) == 0 || self.colour[a] != self.colour[b]
+                })
+            })
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -493,6 +560,25 @@ mod tests {
         }
         let g1 = gx(x0, y0);
         assert_eq!(g1, d.g);
+    }
+
+    #[test]
+    fn greedy_colouring_separates_rows_and_compresses() {
+        // a 4x5 pattern: an arrow (column 0 in every row) and a diagonal
+        let rows = [0b00011, 0b00101, 0b01001, 0b10001];
+        let c = Colouring::<5>::greedy(&rows);
+        assert!(c.separates(&rows));
+        assert_eq!(c.colours, 2);
+        assert_eq!(c.colour, [0, 1, 1, 1, 1]);
+        // a dense row needs one colour per column
+        let dense = Colouring::<3>::greedy(&[0b111]);
+        assert_eq!((dense.colours, dense.colour), (3, [0, 1, 2]));
+        // and a colouring that merges two columns of a row is caught
+        let bad = Colouring::<2> {
+            colour: [0, 0],
+            colours: 1,
+        };
+        assert!(!bad.separates(&[0b11]) && bad.separates(&[0b01, 0b10]));
     }
 
     /// Two results of three arguments, nonlinear in all of them.

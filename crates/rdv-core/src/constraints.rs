@@ -26,13 +26,43 @@ pub struct ConstraintInfo {
     /// Whether the barrier reshapes its margin with `tanh` (SPEC 9, step 6):
     /// set for the strongly non-convex docking constraint.
     pub reshape: bool,
+    /// The stacked `(x, u)` coordinates it depends on, as a bit mask (bit
+    /// `i` is state `i`, bit `NX + i` input `i`): the sparsity of its
+    /// gradient, whatever the wind and the path (tested against dual
+    /// numbers in all 13 directions).
+    pub depends: u32,
 }
+
+/// The bit mask of stacked `(x, u)` coordinates (see [`ConstraintInfo::depends`]).
+const fn on(coordinates: &[usize]) -> u32 {
+    let mut mask = 0;
+    let mut i = 0;
+    while i < coordinates.len() {
+        mask |= 1 << coordinates[i];
+        i += 1;
+    }
+    mask
+}
+
+const U: usize = NX;
+/// What the airspeed depends on: ground speed, flight path and course (the
+/// wind triangle, SPEC 2), the course through the UGV heading `chi_G(s_G)`.
+const AIRSPEED: &[usize] = &[state::EV, state::EGAMMA, state::ECHI, state::VG, state::SG];
+const LOAD_FACTOR: &[usize] = &[
+    state::EV,
+    state::EGAMMA,
+    state::ECHI,
+    state::VG,
+    state::SG,
+    U + input::LIFT,
+];
 
 const fn info(
     name: &'static str,
     spec: u8,
     unit: &'static str,
     involves_input: bool,
+    depends: &[usize],
 ) -> ConstraintInfo {
     ConstraintInfo {
         name,
@@ -40,33 +70,42 @@ const fn info(
         unit,
         involves_input,
         reshape: false,
+        depends: on(depends),
     }
 }
 
 /// The scalar constraints, in the order [`scaled`] returns them.
 pub const CONSTRAINTS: [ConstraintInfo; NC] = [
-    info("airspeed_min", 1, "m/s", false),
-    info("airspeed_max", 1, "m/s", false),
-    info("load_factor_min", 2, "-", true),
-    info("load_factor_max", 2, "-", true),
-    info("flight_path_min", 3, "rad", false),
-    info("flight_path_max", 3, "rad", false),
-    info("thrust_min", 4, "N", true),
-    info("thrust_max", 4, "N", true),
-    info("roll_min", 5, "rad", false),
-    info("roll_max", 5, "rad", false),
-    info("roll_rate_min", 6, "rad/s", true),
-    info("roll_rate_max", 6, "rad/s", true),
-    info("lift_coefficient_min", 7, "-", true),
-    info("lift_coefficient_max", 7, "-", true),
-    info("friction_circle", 8, "m/s^2", true),
-    info("ground", 9, "m", false),
+    info("airspeed_min", 1, "m/s", false, AIRSPEED),
+    info("airspeed_max", 1, "m/s", false, AIRSPEED),
+    info("load_factor_min", 2, "-", true, LOAD_FACTOR),
+    info("load_factor_max", 2, "-", true, LOAD_FACTOR),
+    info("flight_path_min", 3, "rad", false, &[state::EGAMMA]),
+    info("flight_path_max", 3, "rad", false, &[state::EGAMMA]),
+    info("thrust_min", 4, "N", true, &[U + input::THRUST]),
+    info("thrust_max", 4, "N", true, &[U + input::THRUST]),
+    info("roll_min", 5, "rad", false, &[state::EPHI]),
+    info("roll_max", 5, "rad", false, &[state::EPHI]),
+    info("roll_rate_min", 6, "rad/s", true, &[U + input::ROLL_RATE]),
+    info("roll_rate_max", 6, "rad/s", true, &[U + input::ROLL_RATE]),
+    info("lift_coefficient_min", 7, "-", true, &[U + input::LIFT]),
+    info("lift_coefficient_max", 7, "-", true, &[U + input::LIFT]),
+    // the UGV's lateral acceleration v_G^2 sigma(s_G) and u4
+    info(
+        "friction_circle",
+        8,
+        "m/s^2",
+        true,
+        &[state::VG, state::SG, U + input::ACCEL],
+    ),
+    info("ground", 9, "m", false, &[state::EZ]),
     ConstraintInfo {
         name: "docking_alignment",
         spec: 10,
         unit: "rad",
         involves_input: false,
         reshape: true,
+        depends: on(&[state::EX, state::EY, state::EZ, state::ECHI]),
     },
 ];
 

@@ -3,7 +3,7 @@
 //! grid; validated so that nothing non-finite or out of range reaches the
 //! solver.
 
-use crate::ad::{Dual, Scalar};
+use crate::ad::{Colouring, Dual, Scalar};
 use crate::barrier::{relaxed_log, relaxed_log_slopes, reshape};
 use crate::constraints::{scaled, ConstraintInfo, CONSTRAINTS, NC};
 use crate::desired::{desired, Descent};
@@ -297,6 +297,23 @@ const MARGINS_NONLINEAR: [usize; 10] = [
     NX + input::LIFT,
     NX + input::ACCEL,
 ];
+
+/// Each constraint's dependency mask, [`ConstraintInfo::depends`].
+const DEPENDS: [u32; NC] = {
+    let mut d = [0; NC];
+    let mut j = 0;
+    while j < NC {
+        d[j] = CONSTRAINTS[j].depends;
+        j += 1;
+    }
+    d
+};
+
+/// The stacked `(x, u)` coordinates coloured so that one compressed dual
+/// pass gives every margin's gradient: 6 directions for the 13 coordinates
+/// (no margin depends on more than the load factor's six).
+const MARGIN_COLOURING: Colouring<NXU> = Colouring::greedy(&DEPENDS);
+const MARGIN_COLOURS: usize = MARGIN_COLOURING.colours;
 
 /// Which knot a cost term belongs to (SPEC 5, 9): which constraints apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -605,12 +622,20 @@ impl Problem {
             }
         }
         // barrier: dt (beta' grad z + beta'' grad z grad z^T + beta' hess z);
-        // first-order duals give the first two terms
-        let xs: [Dual<NXU>; NX] = core::array::from_fn(|i| Dual::var(x[i], i));
-        let us: [Dual<NXU>; NU] = core::array::from_fn(|i| Dual::var(u[i], NX + i));
+        // first-order duals give the first two terms, compressed: each
+        // coordinate seeds its colour's direction
+        let colour = &MARGIN_COLOURING.colour;
+        let xs: [Dual<MARGIN_COLOURS>; NX] = core::array::from_fn(|i| Dual::var(x[i], colour[i]));
+        let us: [Dual<MARGIN_COLOURS>; NU] =
+            core::array::from_fn(|i| Dual::var(u[i], colour[NX + i]));
         let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
         let mut slopes = [0.0; NC];
-        for ((j, z), slope) in margins.iter().enumerate().zip(slopes.iter_mut()) {
+        for (((j, z), slope), info) in margins
+            .iter()
+            .enumerate()
+            .zip(slopes.iter_mut())
+            .zip(CONSTRAINTS.iter())
+        {
             let Some(z) = z else { continue };
             let (d1, mut d2) = b.slopes(j, rel.mask, z.v);
             if let Some(l) = duals.and_then(|d| d.get(j)) {
@@ -619,14 +644,28 @@ impl Problem {
                 }
             }
             *slope = self.dt * d1;
-            for (r, zr) in z.g.iter().enumerate() {
-                g[r] += self.dt * d1 * zr;
-                // most margins depend on one or two coordinates
-                if *zr != 0.0 {
-                    let s = self.dt * d2 * zr;
-                    for c in r..NXU {
-                        h[(r, c)] += s * z.g[c];
+            // the margin's gradient over the (at most six) coordinates it
+            // depends on, in increasing order
+            let mut coords = [0usize; NXU];
+            let mut grad = [0.0; NXU];
+            let mut m = 0;
+            for (c, &k) in colour.iter().enumerate() {
+                if info.depends & (1 << c) != 0 {
+                    if let (Some(slot), Some(gc), Some(&zc)) =
+                        (coords.get_mut(m), grad.get_mut(m), z.g.get(k))
+                    {
+                        *slot = c;
+                        *gc = zc;
+                        m += 1;
                     }
+                }
+            }
+            let (coords, grad) = (coords.get(..m).unwrap_or(&[]), grad.get(..m).unwrap_or(&[]));
+            for (a, (&r, &zr)) in coords.iter().zip(grad).enumerate() {
+                g[r] += self.dt * d1 * zr;
+                let s = self.dt * d2 * zr;
+                for (&c, &zc) in coords.iter().zip(grad).skip(a) {
+                    h[(r, c)] += s * zc;
                 }
             }
         }
@@ -648,5 +687,18 @@ impl Problem {
             }
         }
         (g, h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn margin_colouring_separates_every_constraint_in_six_directions() {
+        assert!(MARGIN_COLOURING.separates(&DEPENDS));
+        // the load factor depends on six coordinates: no fewer colours can do
+        assert_eq!(MARGIN_COLOURS, 6);
+        assert!(MARGIN_COLOURING.colour.iter().all(|&c| c < MARGIN_COLOURS));
     }
 }

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use rdv_core::ad::{Dual, Dual2};
-use rdv_core::constraints::{scaled, NC};
+use rdv_core::constraints::{scaled, CONSTRAINTS, NC};
 use rdv_core::desired::{glide_angle, trim};
 use rdv_core::initial::rollout;
 use rdv_core::model::{input, state, Model, UavState, UgvState, NU, NX, NXU};
@@ -251,6 +251,8 @@ fn constraint_derivatives_match_finite_differences() {
     let model = sc.model();
     let lim = sc.limits;
     let mut rng = Rng(0x5eed_5eed_5eed_5eed);
+    // the coordinates each constraint was seen to depend on
+    let mut seen = [0u32; NC];
     for _ in 0..20 {
         let (x, u) = random_point(&mut rng);
         let y = stack(&x, &u);
@@ -262,6 +264,13 @@ fn constraint_derivatives_match_finite_differences() {
         let u2: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
         let c2 = scaled(&model, &lim, &x2, &u2);
         let jac: [[f64; NXU]; NC] = core::array::from_fn(|j| c2[j].g);
+        for (j, row) in jac.iter().enumerate() {
+            for (k, d) in row.iter().enumerate() {
+                if *d != 0.0 {
+                    seen[j] |= 1 << k;
+                }
+            }
+        }
         let e = rel_err(&jac, &fd_jacobian(c, &y));
         assert!(e < 1e-6, "constraint Jacobian: {e:e}");
         for j in 0..NC {
@@ -282,6 +291,15 @@ fn constraint_derivatives_match_finite_differences() {
             };
             assert!(e < 1e-6, "Hessian of constraint {j}: {e:e}");
         }
+    }
+    // the declared sparsity (which the compressed gradients rely on) is
+    // exactly what the derivatives show, in wind, through a turn
+    for (j, info) in CONSTRAINTS.iter().enumerate() {
+        assert_eq!(
+            seen[j], info.depends,
+            "{}: depends on {:013b}, declared {:013b}",
+            info.name, seen[j], info.depends
+        );
     }
 }
 
@@ -346,6 +364,106 @@ fn knot_cost_derivatives_equal_full_second_order_duals() {
                 assert!(
                     (a - b).abs() <= 1e-11 * scale,
                     "trial {trial} Hessian ({r}, {c}): {a} vs {b}"
+                );
+            }
+        }
+    }
+}
+
+/// The first-order knot cost derivatives (gradient, Gauss-Newton Hessian of
+/// the barrier, with and without primal-dual curvature), whose margin
+/// gradients come from one compressed pass in 6 dual directions, equal
+/// first-order duals in all 13 directions through the same formulas.
+#[test]
+fn compressed_first_order_cost_derivatives_equal_full_duals() {
+    let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
+    let mut rng = Rng(11);
+    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
+    for trial in 0..60 {
+        let x = State::from([
+            uniform(-20.0, 20.0),
+            uniform(-10.0, 10.0),
+            uniform(-40.0, -0.5),
+            uniform(-2.0, 3.0),
+            uniform(-0.2, 0.2),
+            uniform(-0.3, 0.3),
+            uniform(-0.5, 0.5),
+            uniform(8.0, 14.0),
+            uniform(1150.0, 1300.0),
+        ]);
+        let u = Input::from([
+            uniform(-0.5, 3.0),
+            uniform(-0.4, 0.4),
+            uniform(0.1, 1.2),
+            uniform(-1.5, 1.5),
+        ]);
+        let (xd, ud) = p.desired(80.0);
+        let kind = [KnotKind::First, KnotKind::Interior, KnotKind::Terminal][trial % 3];
+        let sp = StageParams {
+            eps: uniform(1e-4, 1.0),
+            delta: uniform(1e-3, 0.5),
+            kappa: 1.0,
+            rho: 20.0,
+            tracking_scale: uniform(1e-3, 1.0),
+        };
+        let mut rel = Relaxation::default();
+        if trial % 2 == 1 {
+            rel.mask = 0b1_0000_0000_0000_0011;
+            rel.shift[1] = 0.3;
+            rel.shift[16] = 0.1;
+        }
+        let duals: [f64; NC] = core::array::from_fn(|_| uniform(0.0, 0.1));
+        let pd = (trial / 2) % 2 == 1;
+        let (g, h) = p.cost_derivatives(
+            kind,
+            &x,
+            &u,
+            &xd,
+            &ud,
+            &sp,
+            &rel,
+            pd.then_some(&duals),
+            true,
+        );
+        // the reference: tracking's derivatives from second-order duals,
+        // the barrier's beta' grad z and beta'' grad z grad z^T from
+        // 13-direction margins
+        let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
+        let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
+        let tracking = p.tracking(kind, &xs, &us, &xd, &ud) * sp.tracking_scale;
+        let mut g_ref = tracking.g;
+        let mut h_ref: [[f64; NXU]; NXU] =
+            core::array::from_fn(|r| core::array::from_fn(|c| tracking.hess(r, c)));
+        let xs: [Dual<NXU>; NX] = core::array::from_fn(|i| Dual::var(x[i], i));
+        let us: [Dual<NXU>; NU] = core::array::from_fn(|i| Dual::var(u[i], NX + i));
+        let margins = p.margins(kind, &xs, &us, sp.kappa, &rel.shift);
+        for (j, z) in margins.iter().enumerate() {
+            let Some(z) = z else { continue };
+            let (d1, mut d2) = sp.slopes(j, rel.mask, z.v);
+            if pd && rel.mask & (1 << j) == 0 && z.v > sp.delta && duals[j] > 0.0 {
+                d2 = duals[j] / z.v;
+            }
+            for r in 0..NXU {
+                g_ref[r] += p.dt * d1 * z.g[r];
+                for c in 0..NXU {
+                    h_ref[r][c] += p.dt * d2 * z.g[r] * z.g[c];
+                }
+            }
+        }
+        let scale = h_ref.iter().flatten().fold(1.0f64, |m, v| m.max(v.abs()));
+        for r in 0..NXU {
+            assert!(
+                (g[r] - g_ref[r]).abs() <= 1e-12 * (1.0 + g_ref[r].abs()),
+                "trial {trial} gradient {r}: {} vs {}",
+                g[r],
+                g_ref[r]
+            );
+            for c in 0..NXU {
+                assert!(
+                    (h[(r, c)] - h_ref[r][c]).abs() <= 1e-12 * scale,
+                    "trial {trial} Hessian ({r}, {c}): {} vs {}",
+                    h[(r, c)],
+                    h_ref[r][c]
                 );
             }
         }
