@@ -5,7 +5,7 @@
 use crate::ad::{Kernel, Scalar};
 use crate::params::Uav;
 use crate::path::Path;
-use crate::wind::{air_data, Wind};
+use crate::wind::{air_data_trig, Wind};
 
 /// Number of states `n` (SPEC 4).
 pub const NX: usize = 9;
@@ -104,15 +104,15 @@ struct PointMass<'a> {
 impl Kernel<6, 3> for PointMass<'_> {
     fn eval<S: Scalar>(&self, [v, gamma, chi, phi, thrust, cl]: [S; 6]) -> [S; 3] {
         let uav = self.uav;
-        let air = air_data(v, chi, gamma, self.wind);
+        let (sin_gamma, cos_gamma) = gamma.sin_cos();
+        let air = air_data_trig(v, chi, chi.sin_cos(), (sin_gamma, cos_gamma), self.wind);
         let (lift, drag) = lift_drag(uav, air.airspeed, cl);
         let g = uav.gravity;
         let m = uav.mass;
-        let (sin_gamma, cos_gamma) = gamma.sin_cos();
         let (sin_phi, cos_phi) = phi.sin_cos();
         let dv = (thrust - drag) / m - sin_gamma * g;
         let dgamma = (lift * cos_phi / m - cos_gamma * g) / v;
-        let dchi = lift * sin_phi * air.crab.cos() / (v * cos_gamma * m);
+        let dchi = lift * sin_phi * air.crab_cos / (v * cos_gamma * m);
         [dv, dgamma, dchi]
     }
 }

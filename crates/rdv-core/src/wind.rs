@@ -35,35 +35,59 @@ pub struct AirData<S> {
     pub heading: S,
     /// Crab angle `chi_A - psi_A` \[rad\].
     pub crab: S,
+    /// Cosine of the crab angle \[-\] (from its sine: the crab angle is
+    /// within +-90 degrees).
+    pub crab_cos: S,
 }
 
 /// Solves the wind triangle (SPEC 2) for ground speed `v` \[m/s\], course
 /// `chi` \[rad\] and flight path angle `gamma` \[rad\] in wind `w`.
 pub fn air_data<S: Scalar>(v: S, chi: S, gamma: S, w: &Wind) -> AirData<S> {
-    let [airspeed, flight_path, crab] = S::through(&WindTriangle(w), [v, chi, gamma]);
+    let [airspeed, flight_path, crab, crab_cos] = S::through(&WindTriangle(w), [v, chi, gamma]);
     AirData {
         airspeed,
         flight_path,
         heading: chi - crab,
         crab,
+        crab_cos,
+    }
+}
+
+/// [`air_data`] from the course `chi` with its sine and cosine and the
+/// sine and cosine of the flight path angle, for a caller that needs
+/// them too (each evaluated once).
+pub fn air_data_trig<S: Scalar>(
+    v: S,
+    chi: S,
+    (sin_chi, cos_chi): (S, S),
+    (sin_gamma, cos_gamma): (S, S),
+    w: &Wind,
+) -> AirData<S> {
+    let along = cos_chi * cos_gamma * w.north + sin_chi * cos_gamma * w.east - sin_gamma * w.down;
+    let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
+    let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
+    let sin_flight_path = (v * sin_gamma + w.down) / airspeed;
+    // cos(asin q) = sqrt(1 - q^2): the air-mass flight path is within +-90 degrees
+    let cos_flight_path = (-sin_flight_path.sq() + 1.0).sqrt();
+    let sin_crab = (sin_chi * -w.north + cos_chi * w.east) / (airspeed * cos_flight_path);
+    let crab = sin_crab.asin();
+    AirData {
+        airspeed,
+        flight_path: sin_flight_path.asin(),
+        heading: chi - crab,
+        crab,
+        crab_cos: (-sin_crab.sq() + 1.0).sqrt(),
     }
 }
 
 /// The wind triangle as a [`Kernel`] of `(v, chi, gamma)`: airspeed,
-/// air-mass flight path angle, crab angle.
+/// air-mass flight path angle, crab angle and its cosine.
 struct WindTriangle<'a>(&'a Wind);
 
-impl Kernel<3, 3> for WindTriangle<'_> {
-    fn eval<S: Scalar>(&self, [v, chi, gamma]: [S; 3]) -> [S; 3] {
-        let w = self.0;
-        let (sc, cc) = chi.sin_cos();
-        let (sg, cg) = gamma.sin_cos();
-        let along = cc * cg * w.north + sc * cg * w.east - sg * w.down;
-        let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
-        let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
-        let flight_path = ((v * sg + w.down) / airspeed).asin();
-        let cross = (sc * -w.north + cc * w.east) / (airspeed * flight_path.cos());
-        [airspeed, flight_path, cross.asin()]
+impl Kernel<3, 4> for WindTriangle<'_> {
+    fn eval<S: Scalar>(&self, [v, chi, gamma]: [S; 3]) -> [S; 4] {
+        let air = air_data_trig(v, chi, chi.sin_cos(), gamma.sin_cos(), self.0);
+        [air.airspeed, air.flight_path, air.crab, air.crab_cos]
     }
 }
 

@@ -12,7 +12,7 @@ use rdv_core::path::{Path, Segment};
 use rdv_core::problem::{KnotKind, Problem, Relaxation, StageParams};
 use rdv_core::rk4::{step, step_hessian, step_hessian_reference, step_jacobian, Input, State};
 use rdv_core::scenario::Scenario;
-use rdv_core::wind::{air_data, ground_velocity, Wind};
+use rdv_core::wind::{air_data, air_data_trig, ground_velocity, Wind};
 
 /// A small deterministic generator (xorshift64*), so failures reproduce.
 struct Rng(u64);
@@ -138,6 +138,12 @@ fn wind_triangle_round_trip() {
                         .max((v2 - v).abs() / v)
                         .max(dchi.abs())
                         .max((gamma2 - gamma).abs());
+                    // the crab angle's cosine from its sine, and the form
+                    // that takes the trigonometric values from its caller
+                    worst = worst.max((a.crab_cos - a.crab.cos()).abs());
+                    let trig = |angle: f64| rdv_core::ad::Scalar::sin_cos(angle);
+                    let t = air_data_trig(v, chi, trig(chi), trig(gamma), w);
+                    assert_eq!(t, a);
                 }
             }
         }
