@@ -90,19 +90,22 @@ pub fn uav_rates<S: Scalar>(
     thrust: S,
     cl: S,
 ) -> (S, S, S) {
-    let [dv, dgamma, dchi] = S::through(&PointMass { uav, wind }, [v, gamma, chi, phi, thrust, cl]);
+    let [dv, dgamma, dchi, _, _] =
+        S::through(&PointMass { uav, wind }, [v, gamma, chi, phi, thrust, cl]);
     (dv, dgamma, dchi)
 }
 
 /// [`uav_rates`] as a [`Kernel`] of its six arguments: the error dynamics
 /// call it with derivatives in all 13 states and inputs, of which it sees six.
+/// Its results are the three rates and the flight path's sine and cosine,
+/// which the kinematics need too.
 struct PointMass<'a> {
     uav: &'a Uav,
     wind: &'a Wind,
 }
 
-impl Kernel<6, 3> for PointMass<'_> {
-    fn eval<S: Scalar>(&self, [v, gamma, chi, phi, thrust, cl]: [S; 6]) -> [S; 3] {
+impl Kernel<6, 5> for PointMass<'_> {
+    fn eval<S: Scalar>(&self, [v, gamma, chi, phi, thrust, cl]: [S; 6]) -> [S; 5] {
         let uav = self.uav;
         let (sin_gamma, cos_gamma) = gamma.sin_cos();
         let air = air_data_trig(v, chi, chi.sin_cos(), (sin_gamma, cos_gamma), self.wind);
@@ -113,7 +116,7 @@ impl Kernel<6, 3> for PointMass<'_> {
         let dv = (thrust - drag) / m - sin_gamma * g;
         let dgamma = (lift * cos_phi / m - cos_gamma * g) / v;
         let dchi = lift * sin_phi * air.crab_cos / (v * cos_gamma * m);
-        [dv, dgamma, dchi]
+        [dv, dgamma, dchi, sin_gamma, cos_gamma]
     }
 }
 
@@ -125,17 +128,12 @@ impl Model {
         let sigma = self.path.curvature(sg);
         let chi_g = self.path.heading(sg);
         let v = ev + vg;
-        let (dv, dgamma, dchi) = uav_rates(
-            &self.uav,
-            &self.wind,
-            v,
-            egamma,
-            echi + chi_g,
-            ephi,
-            thrust,
-            cl,
-        );
-        let (sg, cg) = egamma.sin_cos();
+        let point_mass = PointMass {
+            uav: &self.uav,
+            wind: &self.wind,
+        };
+        let [dv, dgamma, dchi, sg, cg] =
+            S::through(&point_mass, [v, egamma, echi + chi_g, ephi, thrust, cl]);
         let (sc, cc) = echi.sin_cos();
         [
             v * cc * cg - (S::cst(1.0) - sigma * ey) * vg,
