@@ -315,6 +315,42 @@ const DEPENDS: [u32; NC] = {
 const MARGIN_COLOURING: Colouring<NXU> = Colouring::greedy(&DEPENDS);
 const MARGIN_COLOURS: usize = MARGIN_COLOURING.colours;
 
+/// A constraint's coordinates (the first `len` of `coords`, increasing) and
+/// the compressed direction each one's derivative is read from. A row's
+/// coordinates have distinct colours, so there are at most
+/// [`MARGIN_COLOURS`].
+#[derive(Clone, Copy)]
+struct Support {
+    coords: [usize; MARGIN_COLOURS],
+    directions: [usize; MARGIN_COLOURS],
+    len: usize,
+}
+
+/// [`Support`] of every constraint, from [`DEPENDS`] and [`MARGIN_COLOURING`].
+const SUPPORT: [Support; NC] = {
+    let empty = Support {
+        coords: [0; MARGIN_COLOURS],
+        directions: [0; MARGIN_COLOURS],
+        len: 0,
+    };
+    let mut out = [empty; NC];
+    let mut j = 0;
+    while j < NC {
+        let mut c = 0;
+        while c < NXU {
+            if DEPENDS[j] & (1 << c) != 0 {
+                let m = out[j].len;
+                out[j].coords[m] = c;
+                out[j].directions[m] = MARGIN_COLOURING.colour[c];
+                out[j].len = m + 1;
+            }
+            c += 1;
+        }
+        j += 1;
+    }
+    out
+};
+
 /// Which knot a cost term belongs to (SPEC 5, 9): which constraints apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KnotKind {
@@ -630,11 +666,11 @@ impl Problem {
             core::array::from_fn(|i| Dual::var(u[i], colour[NX + i]));
         let margins = self.margins(kind, &xs, &us, b.kappa, &rel.shift);
         let mut slopes = [0.0; NC];
-        for (((j, z), slope), info) in margins
+        for (((j, z), slope), support) in margins
             .iter()
             .enumerate()
             .zip(slopes.iter_mut())
-            .zip(CONSTRAINTS.iter())
+            .zip(SUPPORT.iter())
         {
             let Some(z) = z else { continue };
             let (d1, mut d2) = b.slopes(j, rel.mask, z.v);
@@ -646,25 +682,14 @@ impl Problem {
             *slope = self.dt * d1;
             // the margin's gradient over the (at most six) coordinates it
             // depends on, in increasing order
-            let mut coords = [0usize; NXU];
-            let mut grad = [0.0; NXU];
-            let mut m = 0;
-            for (c, &k) in colour.iter().enumerate() {
-                if info.depends & (1 << c) != 0 {
-                    if let (Some(slot), Some(gc), Some(&zc)) =
-                        (coords.get_mut(m), grad.get_mut(m), z.g.get(k))
-                    {
-                        *slot = c;
-                        *gc = zc;
-                        m += 1;
-                    }
-                }
-            }
-            let (coords, grad) = (coords.get(..m).unwrap_or(&[]), grad.get(..m).unwrap_or(&[]));
-            for (a, (&r, &zr)) in coords.iter().zip(grad).enumerate() {
+            let grad = support
+                .directions
+                .map(|k| z.g.get(k).copied().unwrap_or(0.0));
+            let coords = support.coords.get(..support.len).unwrap_or(&[]);
+            for (a, (&r, &zr)) in coords.iter().zip(&grad).enumerate() {
                 g[r] += self.dt * d1 * zr;
                 let s = self.dt * d2 * zr;
-                for (&c, &zc) in coords.iter().zip(grad).skip(a) {
+                for (&c, &zc) in coords.iter().zip(&grad).skip(a) {
                     h[(r, c)] += s * zc;
                 }
             }
@@ -700,5 +725,16 @@ mod tests {
         // the load factor depends on six coordinates: no fewer colours can do
         assert_eq!(MARGIN_COLOURS, 6);
         assert!(MARGIN_COLOURING.colour.iter().all(|&c| c < MARGIN_COLOURS));
+        // each support lists its constraint's coordinates, increasing, with
+        // their colours
+        for (sup, deps) in SUPPORT.iter().zip(DEPENDS) {
+            assert_eq!(sup.len, deps.count_ones() as usize);
+            let coords = &sup.coords[..sup.len];
+            assert!(coords.windows(2).all(|w| w[0] < w[1]));
+            assert!(coords.iter().all(|&c| deps & (1 << c) != 0));
+            for (c, d) in coords.iter().zip(sup.directions) {
+                assert_eq!(d, MARGIN_COLOURING.colour[*c]);
+            }
+        }
     }
 }
