@@ -7,6 +7,7 @@ use crate::ad::Scalar;
 /// and the C^2 quadratic `1/2 (((z - 2 delta)/delta)^2 - 1) - ln delta` below
 /// (defined for infeasible points). `delta <= 0` gives the pure log barrier
 /// (`+inf` at and below zero).
+#[inline]
 pub fn relaxed_log(z: f64, delta: f64) -> (f64, f64, f64) {
     let (d1, d2) = relaxed_log_slopes(z, delta);
     let value = if z > delta {
@@ -22,6 +23,7 @@ pub fn relaxed_log(z: f64, delta: f64) -> (f64, f64, f64) {
 
 /// The first two derivatives of [`relaxed_log`] alone (no logarithm: the
 /// search direction needs only these).
+#[inline]
 pub fn relaxed_log_slopes(z: f64, delta: f64) -> (f64, f64) {
     if z > delta {
         (-1.0 / z, 1.0 / (z * z))

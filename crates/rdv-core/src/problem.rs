@@ -411,6 +411,7 @@ impl StageParams {
 
     /// Barrier value and first two derivatives in the margin `z` of
     /// constraint `j` under violation mask `mask`, weight included.
+    #[inline]
     pub fn evaluate(&self, j: usize, mask: u32, z: f64) -> (f64, f64, f64) {
         if mask & (1 << j) != 0 {
             crate::barrier::elastic(z, self.eps, self.rho)
