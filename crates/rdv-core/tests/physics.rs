@@ -309,6 +309,48 @@ fn constraint_derivatives_match_finite_differences() {
     }
 }
 
+/// A knot of turn90's turn for the knot cost tests: state, input, knot
+/// kind (by `trial`), barrier stage, and on odd trials elastic and shifted
+/// constraints.
+fn knot_cost_sample(
+    rng: &mut Rng,
+    trial: usize,
+) -> (State, Input, KnotKind, StageParams, Relaxation) {
+    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
+    let x = State::from([
+        uniform(-20.0, 20.0),
+        uniform(-10.0, 10.0),
+        uniform(-40.0, -0.5),
+        uniform(-2.0, 3.0),
+        uniform(-0.2, 0.2),
+        uniform(-0.3, 0.3),
+        uniform(-0.5, 0.5),
+        uniform(8.0, 14.0),
+        uniform(1150.0, 1300.0),
+    ]);
+    let u = Input::from([
+        uniform(-0.5, 3.0),
+        uniform(-0.4, 0.4),
+        uniform(0.1, 1.2),
+        uniform(-1.5, 1.5),
+    ]);
+    let kind = [KnotKind::First, KnotKind::Interior, KnotKind::Terminal][trial % 3];
+    let sp = StageParams {
+        eps: uniform(1e-4, 1.0),
+        delta: uniform(1e-3, 0.5),
+        kappa: 1.0,
+        rho: 20.0,
+        tracking_scale: uniform(1e-3, 1.0),
+    };
+    let mut rel = Relaxation::default();
+    if trial % 2 == 1 {
+        rel.mask = 0b1_0000_0000_0000_0011;
+        rel.shift[1] = 0.3;
+        rel.shift[16] = 0.1;
+    }
+    (x, u, kind, sp, rel)
+}
+
 /// The knot cost's gradient and exact Hessian (the margins' curvature taken
 /// over the 10 coordinates they are nonlinear in) equal second-order duals in all 13
 /// directions through the whole knot cost, at points through turn90's
@@ -318,40 +360,9 @@ fn constraint_derivatives_match_finite_differences() {
 fn knot_cost_derivatives_equal_full_second_order_duals() {
     let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
     let mut rng = Rng(7);
-    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
     for trial in 0..60 {
-        let x = State::from([
-            uniform(-20.0, 20.0),
-            uniform(-10.0, 10.0),
-            uniform(-40.0, -0.5),
-            uniform(-2.0, 3.0),
-            uniform(-0.2, 0.2),
-            uniform(-0.3, 0.3),
-            uniform(-0.5, 0.5),
-            uniform(8.0, 14.0),
-            uniform(1150.0, 1300.0),
-        ]);
-        let u = Input::from([
-            uniform(-0.5, 3.0),
-            uniform(-0.4, 0.4),
-            uniform(0.1, 1.2),
-            uniform(-1.5, 1.5),
-        ]);
+        let (x, u, kind, sp, rel) = knot_cost_sample(&mut rng, trial);
         let (xd, ud) = p.desired(80.0);
-        let kind = [KnotKind::First, KnotKind::Interior, KnotKind::Terminal][trial % 3];
-        let sp = StageParams {
-            eps: uniform(1e-4, 1.0),
-            delta: uniform(1e-3, 0.5),
-            kappa: 1.0,
-            rho: 20.0,
-            tracking_scale: uniform(1e-3, 1.0),
-        };
-        let mut rel = Relaxation::default();
-        if trial % 2 == 1 {
-            rel.mask = 0b1_0000_0000_0000_0011;
-            rel.shift[1] = 0.3;
-            rel.shift[16] = 0.1;
-        }
         let (g, h) = p.cost_derivatives(kind, &x, &u, &xd, &ud, &sp, &rel, None, false);
         let xs: [Dual2<NXU>; NX] = core::array::from_fn(|i| Dual2::var(x[i], i));
         let us: [Dual2<NXU>; NU] = core::array::from_fn(|i| Dual2::var(u[i], NX + i));
@@ -384,41 +395,10 @@ fn knot_cost_derivatives_equal_full_second_order_duals() {
 fn compressed_first_order_cost_derivatives_equal_full_duals() {
     let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
     let mut rng = Rng(11);
-    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
     for trial in 0..60 {
-        let x = State::from([
-            uniform(-20.0, 20.0),
-            uniform(-10.0, 10.0),
-            uniform(-40.0, -0.5),
-            uniform(-2.0, 3.0),
-            uniform(-0.2, 0.2),
-            uniform(-0.3, 0.3),
-            uniform(-0.5, 0.5),
-            uniform(8.0, 14.0),
-            uniform(1150.0, 1300.0),
-        ]);
-        let u = Input::from([
-            uniform(-0.5, 3.0),
-            uniform(-0.4, 0.4),
-            uniform(0.1, 1.2),
-            uniform(-1.5, 1.5),
-        ]);
+        let (x, u, kind, sp, rel) = knot_cost_sample(&mut rng, trial);
         let (xd, ud) = p.desired(80.0);
-        let kind = [KnotKind::First, KnotKind::Interior, KnotKind::Terminal][trial % 3];
-        let sp = StageParams {
-            eps: uniform(1e-4, 1.0),
-            delta: uniform(1e-3, 0.5),
-            kappa: 1.0,
-            rho: 20.0,
-            tracking_scale: uniform(1e-3, 1.0),
-        };
-        let mut rel = Relaxation::default();
-        if trial % 2 == 1 {
-            rel.mask = 0b1_0000_0000_0000_0011;
-            rel.shift[1] = 0.3;
-            rel.shift[16] = 0.1;
-        }
-        let duals: [f64; NC] = core::array::from_fn(|_| uniform(0.0, 0.1));
+        let duals: [f64; NC] = core::array::from_fn(|_| rng.uniform(0.0, 0.1));
         let pd = (trial / 2) % 2 == 1;
         let (g, h) = p.cost_derivatives(
             kind,
