@@ -467,7 +467,7 @@ impl<const N: usize> Div<f64> for Dual2<N> {
 
 /// A column colouring of a Jacobian's sparsity pattern for compressed
 /// forward-mode differentiation (Curtis, Powell and Reid 1974): columns
-/// that no row shares get the same colour, so seeding one dual direction
+/// that share no row may have the same colour, so seeding one dual direction
 /// per colour (column `c` as [`Dual::var`]`(y_c, colour[c])`) gives every
 /// row's whole gradient in `colours` directions instead of `C`: the entry
 /// of row `j` and column `c` is the row's derivative in direction

@@ -77,9 +77,10 @@ pub fn lift_drag<S: Scalar>(uav: &Uav, airspeed: S, cl: S) -> (S, S) {
     (lift, drag)
 }
 
-/// Point-mass UAV accelerations shared by the inertial and the error models
-/// (SPEC 2): `(dv/dt, dgamma/dt, dchi/dt)` for ground speed `v`, flight path
-/// `gamma`, course `chi`, roll `phi`, thrust `u1` and lift coefficient `u3`.
+/// Point-mass UAV accelerations (SPEC 2) of the inertial model:
+/// `(dv/dt, dgamma/dt, dchi/dt)` for ground speed `v`, flight path `gamma`,
+/// course `chi`, roll `phi`, thrust `u1` and lift coefficient `u3`. The
+/// error model evaluates the same kernel directly.
 pub fn uav_rates<S: Scalar>(
     uav: &Uav,
     wind: &Wind,
