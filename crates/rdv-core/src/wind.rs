@@ -20,7 +20,12 @@ pub struct Wind {
 impl Wind {
     /// Wind speed `v_w = |w|` \[m/s\].
     pub fn speed(&self) -> f64 {
-        libm::sqrt(self.north * self.north + self.east * self.east + self.down * self.down)
+        libm::sqrt(self.speed_squared())
+    }
+
+    /// `v_w^2 = |w|^2` \[m^2/s^2\].
+    pub fn speed_squared(&self) -> f64 {
+        self.north * self.north + self.east * self.east + self.down * self.down
     }
 }
 
@@ -64,8 +69,7 @@ pub fn air_data_trig<S: Scalar>(
     w: &Wind,
 ) -> AirData<S> {
     let along = cos_chi * cos_gamma * w.north + sin_chi * cos_gamma * w.east - sin_gamma * w.down;
-    let vw2 = w.north * w.north + w.east * w.east + w.down * w.down;
-    let airspeed = (v.sq() - v * along * 2.0 + vw2).sqrt();
+    let airspeed = (v.sq() - v * along * 2.0 + w.speed_squared()).sqrt();
     let sin_flight_path = (v * sin_gamma + w.down) / airspeed;
     // cos(asin q) = sqrt(1 - q^2): the air-mass flight path is within +-90 degrees
     let cos_flight_path = (-sin_flight_path.sq() + 1.0).sqrt();
