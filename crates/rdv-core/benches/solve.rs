@@ -3,7 +3,8 @@
 //! `RDV_BENCH_TURN90=1`: 15 to 40 s a solve); and a warm-started replan
 //! against the cold solve of the same problem (receding horizon: one second
 //! later, 0.2 m higher and 0.05 m/s slower than planned; `replan_large`: 2 m
-//! and 1 m/s). Prints the
+//! and 1 m/s; `replan_wind`: the wind 1 m/s stronger from the north, the
+//! plan's inputs retrimmed to it). Prints the
 //! iteration count and where one solve's time goes. Each solve runs on the
 //! calling thread, and again (`_threads2`) with the per-knot work on a pool
 //! of two worker threads (feature `parallel`).
@@ -87,7 +88,8 @@ fn bench(c: &mut Criterion) {
 
     // replanning: the cold solve of the advanced problem against a warm
     // start from the shifted plan, after a small disturbance (the shifted
-    // plan stays feasible) and a large one (repaired on a window)
+    // plan stays feasible), a large one (repaired on a window) and a wind
+    // change (the plan's inputs retrimmed; the same wind leaves them be)
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut plan = vec![Knot::default(); p.knots()];
     solve_into(&p, &settings, &mut plan, &mut log, &one);
@@ -96,16 +98,23 @@ fn bench(c: &mut Criterion) {
         warm_start: true,
         ..settings
     };
-    for (group, higher, slower) in [("replan", 0.2, 0.05), ("replan_large", 2.0, 1.0)] {
+    for (group, higher, slower, wind) in [
+        ("replan", 0.2, 0.05, 0.0),
+        ("replan_large", 2.0, 1.0, 0.0),
+        ("replan_wind", 0.0, 0.0, 1.0),
+    ] {
         let mut x = plan[ahead].x;
         x[state::EZ] -= higher;
         x[state::EV] -= slower;
-        let p2 = p.advance(ahead, &x).unwrap();
+        let mut p2 = p.advance(ahead, &x).unwrap();
+        p2.model.wind.north += wind;
         let mut shifted = plan.clone();
-        Workspace::new(&mut shifted, &mut []).shift(ahead);
+        let mut ws = Workspace::new(&mut shifted, &mut []);
+        ws.shift(ahead);
+        ws.retrim(&p.model, &p2.model.wind);
         let mut knots = vec![Knot::default(); p.knots()];
         eprintln!(
-            "{group} ({higher} m higher, {slower} m/s slower): cold {} iterations, warm {}",
+            "{group} ({higher} m higher, {slower} m/s slower, wind {wind} m/s stronger from the north): cold {} iterations, warm {}",
             solve_into(&p2, &settings, &mut knots, &mut log, &one),
             {
                 knots.copy_from_slice(&shifted);

@@ -5,7 +5,7 @@
 use crate::ad::{Kernel, Scalar};
 use crate::params::Uav;
 use crate::path::Path;
-use crate::wind::{air_data_trig, Wind};
+use crate::wind::{air_data, air_data_trig, Wind};
 
 /// Number of states `n` (SPEC 4).
 pub const NX: usize = 9;
@@ -147,6 +147,38 @@ impl Model {
             accel,
             vg,
         ]
+    }
+}
+
+impl Model {
+    /// The inputs that give the error state `x` the same point-mass
+    /// accelerations (SPEC 2: the rates of ground speed and flight path)
+    /// under `wind` as `u` gives under this model's wind: the same lift and
+    /// the same thrust less drag. The lift coefficient scales with the
+    /// inverse of the dynamic pressure, the thrust takes up the change in
+    /// drag; roll rate and UGV acceleration are kept. The course rate then
+    /// changes only through the crab angle's cosine. For replanning after
+    /// the wind estimate changed (see [`crate::pronto::Workspace::retrim`]).
+    /// Returns `u` itself where the new airspeed is not positive or a result
+    /// is not finite.
+    pub fn retrim(&self, wind: &Wind, x: &[f64; NX], u: &[f64; NU]) -> [f64; NU] {
+        let v = x[state::EV] + x[state::VG];
+        let gamma = x[state::EGAMMA];
+        let chi = x[state::ECHI] + self.path.heading_at(x[state::SG]);
+        let planned = air_data(v, chi, gamma, &self.wind).airspeed;
+        let now = air_data(v, chi, gamma, wind).airspeed;
+        let cl = u[input::LIFT] * (planned / now).sq();
+        let (_, drag_planned) = lift_drag(&self.uav, planned, u[input::LIFT]);
+        let (_, drag_now) = lift_drag(&self.uav, now, cl);
+        let thrust = u[input::THRUST] + (drag_now - drag_planned);
+        if now > 0.0 && cl.is_finite() && thrust.is_finite() {
+            let mut out = *u;
+            out[input::LIFT] = cl;
+            out[input::THRUST] = thrust;
+            out
+        } else {
+            *u
+        }
     }
 }
 

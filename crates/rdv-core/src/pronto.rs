@@ -12,9 +12,10 @@
 
 use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::initial::{initial_inputs, roll};
-use crate::model::{NU, NX};
+use crate::model::{Model, NU, NX};
 use crate::problem::{InputError, KnotKind, Problem, Relaxation, StageParams};
 use crate::rk4::{step, step_hessian, step_jacobian, Input, JacU, JacX, State};
+use crate::wind::Wind;
 use nalgebra::{SMatrix, SVector};
 
 /// A `4 x 9` gain.
@@ -379,6 +380,20 @@ impl<'a> Workspace<'a> {
                     dst.k_reg = kn.k_reg;
                 }
             }
+        }
+    }
+
+    /// Adapts the stored inputs, planned under `planned`'s wind, to `wind`
+    /// (replanning after the wind estimate changed): each knot's inputs are
+    /// [`Model::retrim`]med at its state, so the stored trajectory needs the
+    /// same lift and thrust less drag as planned. Without it the warm
+    /// start's projection under the new wind follows the plan with the old
+    /// inputs, and the changed lift and drag carry it over constraints (a 1
+    /// m/s change on straight: the load factor at the start, the ground near
+    /// the end), which costs the whole barrier continuation.
+    pub fn retrim(&mut self, planned: &Model, wind: &Wind) {
+        for kn in self.knots.iter_mut() {
+            kn.u = Input::from(planned.retrim(wind, &kn.x.into(), &kn.u.into()));
         }
     }
 }

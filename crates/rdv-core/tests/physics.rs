@@ -588,6 +588,92 @@ fn trims_are_equilibria_in_wind() {
     }
 }
 
+#[test]
+fn retrimmed_inputs_keep_the_accelerations_under_a_new_wind() {
+    let planned = turn_model();
+    let winds = [
+        Wind {
+            north: 1.0,
+            ..planned.wind
+        },
+        Wind {
+            north: -3.0,
+            east: 4.0,
+            down: 0.5,
+        },
+    ];
+    let mut rng = Rng(0x5eed_0f3a_1120_24aa);
+    let mut worst = 0.0f64;
+    for w in &winds {
+        let now = Model {
+            wind: *w,
+            ..planned
+        };
+        for _ in 0..200 {
+            let (x, u) = random_point(&mut rng);
+            let r = planned.retrim(w, &x, &u);
+            assert_eq!((r[input::ROLL_RATE], r[input::ACCEL]), (u[1], u[3]));
+            let (f0, f1) = (planned.error_dynamics(&x, &u), now.error_dynamics(&x, &r));
+            // speed and flight path rates as planned; the kinematics do not
+            // see the wind; the course rate changes by the crab's cosine
+            let rel = |a: f64, b: f64| (a - b).abs() / (1.0 + b.abs());
+            for i in [state::EV, state::EGAMMA] {
+                worst = worst.max(rel(f1[i], f0[i]));
+            }
+            for i in [
+                state::EX,
+                state::EY,
+                state::EZ,
+                state::EPHI,
+                state::VG,
+                state::SG,
+            ] {
+                assert_eq!(f1[i], f0[i]);
+            }
+            let v = x[state::EV] + x[state::VG];
+            let chi = x[state::ECHI] + planned.path.heading_at(x[state::SG]);
+            let crab = |w: &Wind| air_data(v, chi, x[state::EGAMMA], w).crab_cos;
+            let turn = planned.path.curvature(x[state::SG]) * x[state::VG];
+            let course_rate = (f0[state::ECHI] + turn) * crab(w) / crab(&planned.wind);
+            worst = worst.max(rel(f1[state::ECHI] + turn, course_rate));
+        }
+        // a trim under the planned wind maps to the trim under the new one
+        let mut x = [0.0; NX];
+        x[state::VG] = 14.0;
+        x[state::EGAMMA] = -0.05;
+        let trim_in = |w: &Wind| {
+            let a = air_data(14.0, planned.path.heading_at(0.0), -0.05, w);
+            let (thrust, cl) = trim(&planned.uav, a.airspeed, -0.05);
+            [thrust, 0.0, cl, 0.0]
+        };
+        let (t0, t1) = (trim_in(&planned.wind), trim_in(w));
+        let r = planned.retrim(w, &x, &t0);
+        worst = worst.max(rel_vec(&r, &t1));
+    }
+    assert!(worst < 1e-12, "{worst:e}");
+    // the planned wind changes nothing, to the bit
+    let (x, u) = random_point(&mut rng);
+    assert_eq!(planned.retrim(&planned.wind, &x, &u), u);
+    // a wind that stops the air (airspeed 0) leaves the inputs as they were
+    let mut x = [0.0; NX];
+    x[state::VG] = 12.0;
+    let g = ground_velocity(12.0, planned.path.heading_at(0.0), 0.0, &Wind::default());
+    let calm = Wind {
+        north: g[0],
+        east: g[1],
+        down: g[2],
+    };
+    let u = [1.0, 0.0, 0.4, 0.0];
+    assert_eq!(planned.retrim(&calm, &x, &u), u);
+}
+
+fn rel_vec(a: &[f64; NU], b: &[f64; NU]) -> f64 {
+    a.iter()
+        .zip(b.iter())
+        .map(|(a, b)| (a - b).abs() / (1.0 + b.abs()))
+        .fold(0.0, f64::max)
+}
+
 /// `|value - printed| <= half a unit of the printed last digit`.
 fn to_digits(value: f64, printed: f64, decimals: i32) {
     let half = 0.5 * 10f64.powi(-decimals);

@@ -391,11 +391,13 @@ struct Replan {
 /// A receding-horizon replan: solve, fly 10 knots of the plan, meet a
 /// disturbance of the state (`disturb`) and of the problem (`change`, e.g.
 /// the wind), re-solve the advanced problem from the measured state with
-/// `settings` (`warm_start` set), warm-started from the shifted plan.
+/// `settings` (`warm_start` set), warm-started from the shifted plan (its
+/// inputs retrimmed to the new wind with `retrim`).
 fn replan_with(
     settings: Settings,
     disturb: impl Fn(&mut State),
     change: impl Fn(&mut Problem),
+    retrim: bool,
 ) -> Replan {
     let ahead = 10;
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
@@ -408,6 +410,9 @@ fn replan_with(
     let mut p2 = p.advance(ahead, &x).unwrap();
     change(&mut p2);
     ws.shift(ahead);
+    if retrim {
+        ws.retrim(&p.model, &p2.model.wind);
+    }
     let warm_settings = Settings {
         warm_start: true,
         ..settings
@@ -424,7 +429,7 @@ fn replan_with(
 
 /// [`replan_with`] the default settings and the state disturbed only.
 fn replan(disturb: impl Fn(&mut State)) -> Replan {
-    replan_with(Settings::default(), disturb, |_| {})
+    replan_with(Settings::default(), disturb, |_| {}, false)
 }
 
 /// The replan converged to the optimum of the advanced problem: feasible,
@@ -515,6 +520,7 @@ fn a_budget_that_ends_the_warm_start_repair_still_returns_a_trajectory() {
             x[state::EV] -= 1.0;
         },
         |_| {},
+        false,
     );
     let (out, p2) = (r.warm, r.problem);
     assert_eq!(out.status, Status::IterationLimit, "{out:?}");
@@ -533,7 +539,12 @@ fn warm_started_replan_after_a_wind_change_runs_the_continuation() {
     // ground (e_z > 0 from 110 s, 21 s before the horizon ends), not a
     // transient of the initial state, so no window repair; the warm start
     // converges to the cold solution in no more iterations
-    let r = replan_with(Settings::default(), |_| {}, |p| p.model.wind.north += 1.0);
+    let r = replan_with(
+        Settings::default(),
+        |_| {},
+        |p| p.model.wind.north += 1.0,
+        false,
+    );
     let warm = r.warm;
     let cold_same = check_replan(&warm, &r.problem, &r.knots);
     eprintln!(
@@ -542,6 +553,35 @@ fn warm_started_replan_after_a_wind_change_runs_the_continuation() {
     );
     assert_eq!(warm.feasibility_iterations, 0, "{warm:?}");
     assert!(warm.iterations <= cold_same.outcome.iterations, "{warm:?}");
+}
+
+#[test]
+fn warm_started_replan_after_a_wind_change_with_retrimmed_inputs_resumes_at_the_last_stage() {
+    // the same wind change with the plan's inputs retrimmed to the new wind
+    // (same lift, same thrust less drag): the projection stays feasible, and
+    // the warm start resumes at the last stage. Measured: 3 iterations
+    // against 10 cold, 3909 knot iterations against 13030 (30 %)
+    let r = replan_with(
+        Settings::default(),
+        |_| {},
+        |p| p.model.wind.north += 1.0,
+        true,
+    );
+    let warm = r.warm;
+    let cold_same = check_replan(&warm, &r.problem, &r.knots);
+    let (work, cold_work) = (knot_iterations(&r.log), knot_iterations(&cold_same.log));
+    eprintln!(
+        "wind change, retrimmed: cold {} iterations ({cold_work} knot iterations), warm {} \
+         ({work})",
+        cold_same.outcome.iterations, warm.iterations
+    );
+    assert_eq!(warm.feasibility_iterations, 0, "{warm:?}");
+    assert!(r
+        .log
+        .iter()
+        .all(|rec| rec.eps == Settings::default().eps_final));
+    assert!(warm.iterations <= 4, "{warm:?}");
+    assert!(100 * work < 35 * cold_work, "warm {work} cold {cold_work}");
 }
 
 #[test]
