@@ -1408,6 +1408,11 @@ pub fn solve(
         if margin > 0.0 && result.is_ok() {
             sp.eps = s.eps_final;
             sp.delta = (0.5 * margin).min(s.delta_initial);
+            // the knots' gains projected the warm start (after a repair: the
+            // window's last regulator, the plan's beyond it); the last stage
+            // keeps them (measured, 2 m and 1 m/s: same iterations, a
+            // regulator sweep fewer)
+            solver.regulator = Some((solver.stage, n));
         }
     }
     if forced {
