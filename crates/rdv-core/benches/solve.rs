@@ -3,8 +3,8 @@
 //! `RDV_BENCH_TURN90=1`: 15 to 40 s a solve); and a warm-started replan
 //! against the cold solve of the same problem (receding horizon: one second
 //! later, 0.2 m higher and 0.05 m/s slower than planned; `replan_large`: 2 m
-//! and 1 m/s; `replan_wind`: the wind 1 m/s stronger from the north, the
-//! plan's inputs retrimmed to it). Prints the
+//! and 1 m/s; `replan_wind`: the wind's north component 1 m/s up, the plan's
+//! inputs retrimmed to it). Prints the
 //! iteration count and where one solve's time goes. Each solve runs on the
 //! calling thread, and again (`_threads2`) with the per-knot work on a pool
 //! of two worker threads (feature `parallel`).
@@ -114,7 +114,7 @@ fn bench(c: &mut Criterion) {
         ws.retrim(&p.model, &p2.model.wind);
         let mut knots = vec![Knot::default(); p.knots()];
         eprintln!(
-            "{group} ({higher} m higher, {slower} m/s slower, wind {wind} m/s stronger from the north): cold {} iterations, warm {}",
+            "{group} ({higher} m higher, {slower} m/s slower, wind north {wind} m/s up): cold {} iterations, warm {}",
             solve_into(&p2, &settings, &mut knots, &mut log, &one),
             {
                 knots.copy_from_slice(&shifted);

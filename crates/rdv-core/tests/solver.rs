@@ -535,7 +535,8 @@ fn a_budget_that_ends_the_warm_start_repair_still_returns_a_trajectory() {
 
 #[test]
 fn warm_started_replan_after_a_wind_change_runs_the_continuation() {
-    // wind 1 m/s stronger from the north: the shifted plan ends below the
+    // the wind's north component 1 m/s up (1 m/s less wind from the north,
+    // the UAV flying north-east): the shifted plan ends below the
     // ground (e_z > 0 from 110 s, 21 s before the horizon ends), not a
     // transient of the initial state, so no window repair; the warm start
     // converges to the cold solution in no more iterations
@@ -582,6 +583,39 @@ fn warm_started_replan_after_a_wind_change_with_retrimmed_inputs_resumes_at_the_
         .all(|rec| rec.eps == Settings::default().eps_final));
     assert!(warm.iterations <= 4, "{warm:?}");
     assert!(100 * work < 35 * cold_work, "warm {work} cold {cold_work}");
+}
+
+#[test]
+fn warm_started_replan_whose_new_wind_forces_a_violation_runs_the_feasibility_phase() {
+    // 1 m/s more wind from the north: the initial state's airspeed is now
+    // above airspeed_max, as in turn90. The warm start runs the feasibility
+    // phase as a cold start does and reaches the cold solve's cost (measured:
+    // 71 iterations against 69, 31 of them on windows: the warm start saves
+    // nothing here)
+    let r = replan_with(
+        Settings::default(),
+        |_| {},
+        |p| p.model.wind.north -= 1.0,
+        true,
+    );
+    let warm = r.warm;
+    let cold = run_problem(r.problem, &Settings::default(), &mut Silent);
+    eprintln!(
+        "forced by the wind: cold {} iterations ({} feasibility), warm {} ({})",
+        cold.outcome.iterations,
+        cold.outcome.feasibility_iterations,
+        warm.iterations,
+        warm.feasibility_iterations
+    );
+    assert_eq!(warm.status, Status::Converged, "{warm:?}");
+    assert!(warm.feasibility_iterations > 0 && cold.outcome.feasibility_iterations > 0);
+    assert!(dynamics_gap(&r.problem, &r.knots) < 1e-9);
+    let c = cold.outcome.cost;
+    assert!(
+        (warm.cost - c).abs() < 1e-6 * c,
+        "cold {c} warm {}",
+        warm.cost
+    );
 }
 
 #[test]
