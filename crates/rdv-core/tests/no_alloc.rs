@@ -1,5 +1,6 @@
 //! Once the workspace exists, `solve` allocates nothing (issue 3): a
-//! counting global allocator sees zero allocations during the solve.
+//! counting global allocator sees zero allocations during the solve, nor
+//! during a replan (shift, retrim and the warm-started solve).
 //!
 //! Only the solving thread is counted: the test harness's own threads may
 //! allocate at any time (a CI run saw 4 allocations that were not the
@@ -7,6 +8,7 @@
 
 #![allow(clippy::expect_used)]
 
+use rdv_core::model::state;
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, Workspace};
 use rdv_core::scenario::Scenario;
@@ -74,4 +76,36 @@ fn solve_allocates_nothing() {
         assert!(out.iterations > 0);
         assert_eq!(after - before, 0, "allocations during solve");
     }
+}
+
+#[test]
+fn replanning_allocates_nothing() {
+    let p = Problem::new(&Scenario::straight(), 0.5).expect("valid");
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 100];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    assert_eq!(
+        solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
+        Status::Converged
+    );
+    // 2 m higher, 1 m/s slower and more wind: shift, retrim, repair, resume
+    let mut x = ws.knots()[10].x;
+    x[state::EZ] -= 2.0;
+    x[state::EV] -= 1.0;
+    let mut p2 = p.advance(10, &x).expect("valid");
+    p2.model.wind.north += 1.0;
+    let warm = Settings {
+        warm_start: true,
+        ..Settings::default()
+    };
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTED.with(|c| c.set(true));
+    ws.shift(10);
+    ws.retrim(&p.model, &p2.model.wind);
+    let out = solve(&p2, &warm, &mut ws, &mut Silent);
+    COUNTED.with(|c| c.set(false));
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert_eq!(out.status, Status::Converged, "{out:?}");
+    assert!(out.feasibility_iterations > 0, "{out:?}");
+    assert_eq!(after - before, 0, "allocations during the replan");
 }

@@ -1,16 +1,35 @@
 //! Property-based robustness of the solver (issue 3): random winds, heights,
 //! aggressiveness and steps on the straight path never panic, always give a
-//! status, and any returned trajectory satisfies the dynamics; non-finite
-//! inputs are rejected with the field named.
+//! status, and any returned trajectory satisfies the dynamics; so do warm
+//! replans after random disturbances and wind changes; non-finite inputs are
+//! rejected with the field named, and the input retrim leaves the inputs as
+//! they were under a non-finite wind.
 
 #![allow(clippy::unwrap_used)]
 
 use proptest::prelude::*;
+use rdv_core::model::state;
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, Workspace};
 use rdv_core::scenario::Scenario;
 use rdv_core::solution::dynamics_gap;
 use rdv_core::wind::Wind;
+use std::sync::OnceLock;
+
+/// The straight k_aggr 0.5 plan the replanning properties start from.
+fn plan() -> &'static (Problem, Vec<Knot>) {
+    static PLAN: OnceLock<(Problem, Vec<Knot>)> = OnceLock::new();
+    PLAN.get_or_init(|| {
+        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let mut knots = vec![Knot::default(); p.knots()];
+        let mut ws = Workspace::new(&mut knots, &mut []);
+        assert_eq!(
+            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
+            Status::Converged
+        );
+        (p, knots)
+    })
+}
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, failure_persistence: None, ..ProptestConfig::default() })]
@@ -42,6 +61,55 @@ proptest! {
                 prop_assert!(out.cost.is_finite());
             }
         }
+    }
+
+    #[test]
+    fn warm_replans_after_random_disturbances_always_return_a_status(
+        ahead in 1usize..200,
+        higher in -3.0f64..3.0,
+        slower in -2.0f64..2.0,
+        north in -2.0f64..2.0,
+        east in -2.0f64..2.0,
+    ) {
+        let (p, planned) = plan();
+        let mut x = planned[ahead].x;
+        x[state::EZ] -= higher;
+        x[state::EV] -= slower;
+        let mut p2 = p.advance(ahead, &x).unwrap();
+        p2.model.wind.north += north;
+        p2.model.wind.east += east;
+        let mut knots = planned.clone();
+        let mut log = vec![IterationRecord::default(); 64];
+        let mut ws = Workspace::new(&mut knots, &mut log);
+        ws.shift(ahead);
+        ws.retrim(&p.model, &p2.model.wind);
+        let settings = Settings { max_iterations: 25, warm_start: true, ..Settings::default() };
+        let out = solve(&p2, &settings, &mut ws, &mut Silent);
+        match out.status {
+            Status::NumericalFailure { .. } | Status::InvalidSetup(_) => {}
+            _ => {
+                let gap = dynamics_gap(&p2, ws.knots());
+                prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
+                prop_assert!(out.cost.is_finite());
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_wind_leaves_the_inputs_as_they_were(
+        k in 0usize..1000,
+        which in 0usize..3,
+        bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
+    ) {
+        let (p, planned) = plan();
+        let mut w = p.model.wind;
+        match which {
+            0 => w.north = bad,
+            1 => w.east = bad,
+            _ => w.down = bad,
+        }
+        let (x, u) = (planned[k].x.into(), planned[k].u.into());
+        prop_assert_eq!(p.model.retrim(&w, &x, &u), u);
     }
 
     #[test]
