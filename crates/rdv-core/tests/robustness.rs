@@ -31,6 +31,29 @@ fn plan() -> &'static (Problem, Vec<Knot>) {
     })
 }
 
+/// Solves `p` from `knots` (warm-started with `warm`) on a budget that keeps
+/// the property tests short: any status is acceptable, and a returned
+/// trajectory meets the dynamics at a finite cost.
+fn solve_on_a_budget(p: &Problem, knots: &mut [Knot], warm: bool) -> Result<(), TestCaseError> {
+    let mut log = vec![IterationRecord::default(); 64];
+    let mut ws = Workspace::new(knots, &mut log);
+    let settings = Settings {
+        max_iterations: 25,
+        warm_start: warm,
+        ..Settings::default()
+    };
+    let out = solve(p, &settings, &mut ws, &mut Silent);
+    match out.status {
+        Status::NumericalFailure { .. } | Status::InvalidSetup(_) => {}
+        _ => {
+            let gap = dynamics_gap(p, ws.knots());
+            prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
+            prop_assert!(out.cost.is_finite());
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -48,19 +71,7 @@ proptest! {
         sc.dt = dt;
         let p = Problem::new(&sc, k_aggr).unwrap();
         let mut knots = vec![Knot::default(); p.knots()];
-        let mut log = vec![IterationRecord::default(); 64];
-        let mut ws = Workspace::new(&mut knots, &mut log);
-        // a budget keeps the property test short; any status is acceptable
-        let settings = Settings { max_iterations: 25, ..Settings::default() };
-        let out = solve(&p, &settings, &mut ws, &mut Silent);
-        match out.status {
-            Status::NumericalFailure { .. } | Status::InvalidSetup(_) => {}
-            _ => {
-                let gap = dynamics_gap(&p, ws.knots());
-                prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
-                prop_assert!(out.cost.is_finite());
-            }
-        }
+        solve_on_a_budget(&p, &mut knots, false)?;
     }
 
     #[test]
@@ -79,20 +90,10 @@ proptest! {
         p2.model.wind.north += north;
         p2.model.wind.east += east;
         let mut knots = planned.clone();
-        let mut log = vec![IterationRecord::default(); 64];
-        let mut ws = Workspace::new(&mut knots, &mut log);
+        let mut ws = Workspace::new(&mut knots, &mut []);
         ws.shift(ahead);
         ws.retrim(&p.model, &p2.model.wind);
-        let settings = Settings { max_iterations: 25, warm_start: true, ..Settings::default() };
-        let out = solve(&p2, &settings, &mut ws, &mut Silent);
-        match out.status {
-            Status::NumericalFailure { .. } | Status::InvalidSetup(_) => {}
-            _ => {
-                let gap = dynamics_gap(&p2, ws.knots());
-                prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
-                prop_assert!(out.cost.is_finite());
-            }
-        }
+        solve_on_a_budget(&p2, &mut knots, true)?;
     }
 
     #[test]
