@@ -1,5 +1,5 @@
 //! Solve one scenario and print the iteration log: `cargo run --release -p rdv-core --example solve -- straight 0.5`
-//! (`RDV_THREADS=2`: the per-knot work on two threads).
+//! (`RDV_THREADS=2`: the per-knot work on two threads; `DT=0.05`: another time step).
 #![allow(missing_docs, clippy::unwrap_used)]
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Workspace};
@@ -29,6 +29,10 @@ fn main() {
         _ => Scenario::straight(),
     };
     let k: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.5);
+    let mut sc = sc;
+    if let Some(dt) = std::env::var("DT").ok().map(|v| v.parse::<f64>().unwrap()) {
+        sc.dt = dt;
+    }
     let p = Problem::new(&sc, k).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
     let mut log = vec![IterationRecord::default(); 1000];
