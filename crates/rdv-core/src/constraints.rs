@@ -6,7 +6,6 @@
 use crate::ad::Scalar;
 use crate::model::{input, lift_drag, state, Model, NU, NX};
 use crate::params::Limits;
-use crate::wind::air_data;
 
 /// Number of scalar constraints.
 pub const NC: usize = 17;
@@ -132,9 +131,7 @@ pub fn quantities<S: Scalar>(
     u: &[S; NU],
 ) -> Quantities<S> {
     let sg = x[state::SG];
-    let chi = x[state::ECHI] + model.path.heading(sg);
-    let v = x[state::EV] + x[state::VG];
-    let air = air_data(v, chi, x[state::EGAMMA], &model.wind);
+    let air = model.air_data_at(x, &model.wind);
     let (lift, _) = lift_drag(&model.uav, air.airspeed, u[input::LIFT]);
     let load_factor = lift / (model.uav.mass * model.uav.gravity);
     let ugv_lateral_accel = x[state::VG].sq() * model.path.curvature(sg);

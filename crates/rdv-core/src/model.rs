@@ -5,7 +5,7 @@
 use crate::ad::{Kernel, Scalar};
 use crate::params::Uav;
 use crate::path::Path;
-use crate::wind::{air_data, air_data_trig, Wind};
+use crate::wind::{air_data, air_data_trig, AirData, Wind};
 
 /// Number of states `n` (SPEC 4).
 pub const NX: usize = 9;
@@ -148,9 +148,16 @@ impl Model {
             vg,
         ]
     }
-}
 
-impl Model {
+    /// The wind triangle (SPEC 2) in `wind` at the error state `x`: its
+    /// ground speed `e_v + v_G`, course `e_chi + chi_G(s_G)` and flight
+    /// path angle `e_gamma`.
+    pub fn air_data_at<S: Scalar>(&self, x: &[S; NX], wind: &Wind) -> AirData<S> {
+        let v = x[state::EV] + x[state::VG];
+        let chi = x[state::ECHI] + self.path.heading(x[state::SG]);
+        air_data(v, chi, x[state::EGAMMA], wind)
+    }
+
     /// The inputs that give the error state `x` the same point-mass
     /// accelerations (SPEC 2: the rates of ground speed and flight path)
     /// under `wind` as `u` gives under this model's wind: the same lift and
@@ -162,11 +169,8 @@ impl Model {
     /// Returns `u` itself where the new airspeed is not positive or a result
     /// is not finite.
     pub fn retrim(&self, wind: &Wind, x: &[f64; NX], u: &[f64; NU]) -> [f64; NU] {
-        let v = x[state::EV] + x[state::VG];
-        let gamma = x[state::EGAMMA];
-        let chi = x[state::ECHI] + self.path.heading_at(x[state::SG]);
-        let planned = air_data(v, chi, gamma, &self.wind).airspeed;
-        let now = air_data(v, chi, gamma, wind).airspeed;
+        let planned = self.air_data_at(x, &self.wind).airspeed;
+        let now = self.air_data_at(x, wind).airspeed;
         let cl = u[input::LIFT] * (planned / now).sq();
         let (_, drag_planned) = lift_drag(&self.uav, planned, u[input::LIFT]);
         let (_, drag_now) = lift_drag(&self.uav, now, cl);
