@@ -616,7 +616,6 @@ fn retrimmed_inputs_keep_the_accelerations_under_a_new_wind() {
             let (f0, f1) = (planned.error_dynamics(&x, &u), now.error_dynamics(&x, &r));
             // speed and flight path rates as planned; the kinematics do not
             // see the wind; the course rate changes by the crab's cosine
-            let rel = |a: f64, b: f64| (a - b).abs() / (1.0 + b.abs());
             for i in [state::EV, state::EGAMMA] {
                 worst = worst.max(rel(f1[i], f0[i]));
             }
@@ -667,10 +666,16 @@ fn retrimmed_inputs_keep_the_accelerations_under_a_new_wind() {
     assert_eq!(planned.retrim(&calm, &x, &u), u);
 }
 
+/// `|a - b|` relative to `1 + |b|`.
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / (1.0 + b.abs())
+}
+
+/// The largest [`rel`] over the entries.
 fn rel_vec(a: &[f64; NU], b: &[f64; NU]) -> f64 {
     a.iter()
         .zip(b.iter())
-        .map(|(a, b)| (a - b).abs() / (1.0 + b.abs()))
+        .map(|(a, b)| rel(*a, *b))
         .fold(0.0, f64::max)
 }
 

@@ -432,6 +432,17 @@ fn replan(disturb: impl Fn(&mut State)) -> Replan {
     replan_with(Settings::default(), disturb, |_| {}, false)
 }
 
+/// [`replan_with`] the default settings and the wind's north component
+/// changed by `north` \[m/s\] only, the plan retrimmed to it with `retrim`.
+fn replan_in_wind(north: f64, retrim: bool) -> Replan {
+    replan_with(
+        Settings::default(),
+        |_| {},
+        |p| p.model.wind.north += north,
+        retrim,
+    )
+}
+
 /// The replan converged to the optimum of the advanced problem: feasible,
 /// consistent, and the cost a cold solve of it finds. Returns that cold
 /// solve.
@@ -540,12 +551,7 @@ fn warm_started_replan_after_a_wind_change_runs_the_continuation() {
     // ground (e_z > 0 from 110 s, 21 s before the horizon ends), not a
     // transient of the initial state, so no window repair; the warm start
     // converges to the cold solution in no more iterations
-    let r = replan_with(
-        Settings::default(),
-        |_| {},
-        |p| p.model.wind.north += 1.0,
-        false,
-    );
+    let r = replan_in_wind(1.0, false);
     let warm = r.warm;
     let cold_same = check_replan(&warm, &r.problem, &r.knots);
     eprintln!(
@@ -562,12 +568,7 @@ fn warm_started_replan_after_a_wind_change_with_retrimmed_inputs_resumes_at_the_
     // (same lift, same thrust less drag): the projection stays feasible, and
     // the warm start resumes at the last stage. Measured: 3 iterations
     // against 10 cold, 3909 knot iterations against 13030 (30 %)
-    let r = replan_with(
-        Settings::default(),
-        |_| {},
-        |p| p.model.wind.north += 1.0,
-        true,
-    );
+    let r = replan_in_wind(1.0, true);
     let warm = r.warm;
     let cold_same = check_replan(&warm, &r.problem, &r.knots);
     let (work, cold_work) = (knot_iterations(&r.log), knot_iterations(&cold_same.log));
@@ -592,12 +593,7 @@ fn warm_started_replan_whose_new_wind_forces_a_violation_runs_the_feasibility_ph
     // phase as a cold start does and reaches the cold solve's cost (measured:
     // 71 iterations against 69, 31 of them on windows: the warm start saves
     // nothing here)
-    let r = replan_with(
-        Settings::default(),
-        |_| {},
-        |p| p.model.wind.north -= 1.0,
-        true,
-    );
+    let r = replan_in_wind(-1.0, true);
     let warm = r.warm;
     let cold = run_problem(r.problem, &Settings::default(), &mut Silent);
     eprintln!(
