@@ -10,15 +10,59 @@ use crate::ad::Scalar;
 #[inline]
 pub fn relaxed_log(z: f64, delta: f64) -> (f64, f64, f64) {
     let (d1, d2) = relaxed_log_slopes(z, delta);
-    let value = if z > delta {
-        -libm::log(z)
+    let (arg, rest) = relaxed_log_split(z, delta);
+    (rest - libm::log(arg), d1, d2)
+}
+
+/// The value of [`relaxed_log`] as `rest - ln(arg)`, returned as `(arg,
+/// rest)`: a sum over many margins then takes one logarithm (see
+/// [`NegLogSum`]); the logarithms were 4 % of a solve's instructions.
+#[inline]
+pub fn relaxed_log_split(z: f64, delta: f64) -> (f64, f64) {
+    if z > delta {
+        (z, 0.0)
     } else if delta > 0.0 {
         let r = (z - 2.0 * delta) / delta;
-        0.5 * (r * r - 1.0) - libm::log(delta)
+        (delta, 0.5 * (r * r - 1.0))
     } else {
-        f64::INFINITY
-    };
-    (value, d1, d2)
+        (1.0, f64::INFINITY)
+    }
+}
+
+/// A sum of `-ln a_i` over positive `a_i` with one logarithm at the end:
+/// the running product is folded into the sum whenever it leaves
+/// `[1e-150, 1e150]`, so it never under- or overflows. A NaN argument makes
+/// the sum NaN; `+inf` makes it `-inf` (as `-ln` would).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NegLogSum {
+    product: f64,
+    sum: f64,
+}
+
+impl Default for NegLogSum {
+    fn default() -> Self {
+        Self {
+            product: 1.0,
+            sum: 0.0,
+        }
+    }
+}
+
+impl NegLogSum {
+    /// Adds `-ln(a)`.
+    #[inline]
+    pub fn add(&mut self, a: f64) {
+        self.product *= a;
+        if !(1e-150..=1e150).contains(&self.product) {
+            self.sum -= libm::log(self.product);
+            self.product = 1.0;
+        }
+    }
+
+    /// The sum so far.
+    pub fn value(&self) -> f64 {
+        self.sum - libm::log(self.product)
+    }
 }
 
 /// The first two derivatives of [`relaxed_log`] alone (no logarithm: the
@@ -94,6 +138,38 @@ mod tests {
         // defined and convex for infeasible points
         let (v, g, h) = relaxed_log(-2.0, d);
         assert!(v.is_finite() && g < 0.0 && h > 0.0);
+    }
+
+    #[test]
+    fn neg_log_sum_matches_the_sum_of_logarithms() {
+        // wide ranges, so the product is folded many times
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..200 {
+            let mut acc = NegLogSum::default();
+            let mut direct = 0.0;
+            for _ in 0..40 {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                let e = (rng % 600) as f64 - 300.0;
+                let a = 1.7f64.powf(e * 0.5) * (1.0 + (rng >> 40) as f64 / 1e7);
+                acc.add(a);
+                direct -= libm::log(a);
+            }
+            assert!(
+                (acc.value() - direct).abs() <= 1e-12 * direct.abs().max(1.0),
+                "{} against {direct}",
+                acc.value()
+            );
+        }
+        let mut acc = NegLogSum::default();
+        acc.add(f64::NAN);
+        acc.add(2.0);
+        assert!(acc.value().is_nan());
+        let mut acc = NegLogSum::default();
+        acc.add(f64::INFINITY);
+        assert_eq!(acc.value(), f64::NEG_INFINITY);
+        assert_eq!(NegLogSum::default().value(), 0.0);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! solver.
 
 use crate::ad::{Colouring, Dual, Scalar};
-use crate::barrier::{relaxed_log, relaxed_log_slopes, reshape};
+use crate::barrier::{relaxed_log_slopes, relaxed_log_split, reshape, NegLogSum};
 use crate::constraints::{scaled, ConstraintInfo, CONSTRAINTS, NC};
 use crate::desired::{desired, Descent};
 use crate::model::{input, state, Model, UavState, NU, NX, NXU};
@@ -410,14 +410,18 @@ impl StageParams {
     }
 
     /// Barrier value and first two derivatives in the margin `z` of
-    /// constraint `j` under violation mask `mask`, weight included.
+    /// constraint `j` under violation mask `mask`, weight included, the
+    /// value as `rest - eps ln(arg)`: `(arg, rest, d1, d2)` (see
+    /// [`crate::barrier::relaxed_log_split`]).
     #[inline]
-    pub fn evaluate(&self, j: usize, mask: u32, z: f64) -> (f64, f64, f64) {
+    pub fn evaluate(&self, j: usize, mask: u32, z: f64) -> (f64, f64, f64, f64) {
         if mask & (1 << j) != 0 {
-            crate::barrier::elastic(z, self.eps, self.rho)
+            let (v, d1, d2) = crate::barrier::elastic(z, self.eps, self.rho);
+            (1.0, v, d1, d2)
         } else {
-            let (b, d1, d2) = relaxed_log(z, self.delta);
-            (self.eps * b, self.eps * d1, self.eps * d2)
+            let (arg, rest) = relaxed_log_split(z, self.delta);
+            let (d1, d2) = relaxed_log_slopes(z, self.delta);
+            (arg, self.eps * rest, self.eps * d1, self.eps * d2)
         }
     }
 }
@@ -609,13 +613,15 @@ impl Problem {
         rel: &Relaxation,
     ) -> S {
         let mut acc = S::cst(0.0);
+        let mut logs = NegLogSum::default();
         for (j, z) in margins.iter().enumerate() {
             if let Some(z) = z {
-                let (v, d1, d2) = b.evaluate(j, rel.mask, z.re());
-                acc = acc + z.chain(v, d1, d2);
+                let (arg, rest, d1, d2) = b.evaluate(j, rel.mask, z.re());
+                logs.add(arg);
+                acc = acc + z.chain(rest, d1, d2);
             }
         }
-        acc * self.dt
+        (acc + S::cst(b.eps * logs.value())) * self.dt
     }
 
     /// Gradient and Hessian over `(x, u)` of the knot's total cost (scaled
