@@ -642,8 +642,22 @@ impl Problem {
         duals: Option<&[f64; NC]>,
         gauss_newton: bool,
     ) -> ([f64; NXU], HessXU) {
+        let (g, h) = self.tracking_derivatives(kind, x, u, xd, ud, b.tracking_scale);
+        self.with_barrier_derivatives(kind, x, u, b, rel, duals, gauss_newton, g, h)
+    }
+
+    /// The tracking part of [`Self::cost_derivatives`], times `tracking_scale`:
+    /// gradient and (diagonal) Hessian over `(x, u)`.
+    fn tracking_derivatives(
+        &self,
+        kind: KnotKind,
+        x: &State,
+        u: &Input,
+        xd: &State,
+        ud: &Input,
+        ts: f64,
+    ) -> ([f64; NXU], HessXU) {
         let w = &self.weights;
-        let ts = b.tracking_scale;
         let mut g = [0.0; NXU];
         let mut h = HessXU::zeros();
         match kind {
@@ -664,6 +678,26 @@ impl Problem {
                 }
             }
         }
+        (g, h)
+    }
+
+    /// Adds the barrier's gradient and Hessian at `(x, u)` (options as in
+    /// [`Self::cost_derivatives`]) to `g` and to the upper triangle of `h`,
+    /// and returns them with `h` made symmetric from its upper triangle:
+    /// [`Self::cost_derivatives`] starts from the tracking terms, a window's
+    /// end from a model of the cost beyond it.
+    pub fn with_barrier_derivatives(
+        &self,
+        kind: KnotKind,
+        x: &State,
+        u: &Input,
+        b: &StageParams,
+        rel: &Relaxation,
+        duals: Option<&[f64; NC]>,
+        gauss_newton: bool,
+        mut g: [f64; NXU],
+        mut h: HessXU,
+    ) -> ([f64; NXU], HessXU) {
         // barrier: dt (beta' grad z + beta'' grad z grad z^T + beta' hess z);
         // first-order duals give the first two terms, compressed: each
         // coordinate seeds its colour's direction

@@ -489,8 +489,11 @@ fn warm_started_replan_after_a_large_disturbance_repairs_the_first_seconds() {
     // problem is harder than the planned one (measured: 16 iterations cold
     // against 9). The warm start is repaired on a window from the start
     // (feasibility iterations on a few dozen knots) and resumes at the last
-    // stage: measured 5313 knot iterations against 20848 for a cold solve of
-    // the same problem (25 %)
+    // stage. The window ends in the plan's model of the merit beyond it, so
+    // the horizon starts nearly converged: measured first decrement 7.1e-6
+    // (7.5e-3 with the problem's terminal cost at the window's end), 2
+    // horizon iterations (3), 3854 knot iterations against 20848 for a cold
+    // solve of the same problem, 18.5 % (5313, 25 %)
     let r = replan(|x| {
         x[state::EZ] -= 2.0;
         x[state::EV] -= 1.0;
@@ -509,17 +512,53 @@ fn warm_started_replan_after_a_large_disturbance_repairs_the_first_seconds() {
         work
     );
     assert!(warm.feasibility_iterations > 0, "{warm:?}");
-    // at most 5 iterations on the whole horizon, as a feasible warm start
+    let horizon = r.log.iter().find(|rec| rec.phase == 2).unwrap();
+    assert!(horizon.decrement < 1e-4, "{horizon:?}");
     assert!(
-        warm.iterations - warm.feasibility_iterations <= 5,
+        warm.iterations - warm.feasibility_iterations <= 2,
         "{warm:?}"
     );
-    assert!(10 * work < 3 * cold_work, "warm {work} cold {cold_work}");
+    assert!(5 * work < cold_work, "warm {work} cold {cold_work}");
+}
+
+#[test]
+fn a_warm_start_from_states_and_inputs_alone_repairs_with_the_terminal_cost() {
+    // a plan known by its states and inputs only (as read from a file): no
+    // stored linearisation or cost model, so the repair window ends in the
+    // problem's terminal cost, and the replan still reaches the optimum
+    let ahead = 10;
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut plan = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 4000];
+    let mut ws = Workspace::new(&mut plan, &mut log);
+    assert_eq!(
+        solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
+        Status::Converged
+    );
+    let mut x = plan[ahead].x;
+    x[state::EZ] -= 2.0;
+    x[state::EV] -= 1.0;
+    let p2 = p.advance(ahead, &x).unwrap();
+    let mut knots = vec![Knot::default(); p2.knots()];
+    let last = plan[plan.len() - 1];
+    let stored = plan.iter().skip(ahead).chain(core::iter::repeat(&last));
+    for (kn, old) in knots.iter_mut().zip(stored) {
+        kn.x = old.x;
+        kn.u = old.u;
+    }
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let warm_start = Settings {
+        warm_start: true,
+        ..Settings::default()
+    };
+    let warm = solve(&p2, &warm_start, &mut ws, &mut Silent);
+    assert!(warm.feasibility_iterations > 0, "{warm:?}");
+    check_replan(&warm, &p2, ws.knots());
 }
 
 #[test]
 fn a_budget_that_ends_the_warm_start_repair_still_returns_a_trajectory() {
-    // the large disturbance's repair takes 27 iterations: stop it after 5
+    // the large disturbance's repair takes 24 iterations: stop it after 5
     let budget = Settings {
         max_iterations: 5,
         ..Settings::default()
