@@ -1,10 +1,11 @@
 //! Worker threads for the solver's per-knot work (feature `parallel`, which
 //! needs `std`): a [`Pool`] runs [`Environment::for_each_knot`] on several
-//! cores. The knots' linearisation, cost derivatives and evaluation are
-//! independent of one another and the solver sums over knots itself, in
-//! order, so a solve gives the same result to the last bit on any number of
-//! threads. The Riccati sweep and the projection are recursions in time and
-//! stay on the calling thread.
+//! cores. The knots' linearisation and cost derivatives are independent of
+//! one another and the solver sums over knots itself, in order, so a solve
+//! gives the same result to the last bit on any number of threads. The
+//! Riccati sweep and the projection are recursions in time and stay on the
+//! calling thread, and so does the evaluation of a trajectory (cheaper per
+//! knot than handing it over).
 //!
 //! [`Environment::for_each_knot`]: crate::pronto::Environment::for_each_knot
 extern crate std;

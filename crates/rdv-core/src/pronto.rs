@@ -16,6 +16,7 @@ use crate::model::{Model, NU, NX, NXU};
 use crate::problem::{InputError, KnotKind, Problem, Relaxation, StageParams};
 use crate::rk4::{step, step_hessian, step_jacobian, HessXU, Input, JacU, JacX, State};
 use crate::wind::Wind;
+use core::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::{SMatrix, SVector};
 
 /// A `4 x 9` gain.
@@ -583,8 +584,15 @@ impl Pronto<'_, '_, '_> {
         let (p, n, kappa) = (self.p, self.n, self.s.kappa);
         let sp = *sp;
         let window_end = self.window_end.filter(|_| n < p.steps);
-        let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
-        self.env.for_each_knot(knots, &|k, kn| {
+        // on the calling thread, summed as it goes: a knot's evaluation is
+        // a fraction of a microsecond, less than a worker's wake-up and the
+        // move of the trial trajectory and the margins between the cores'
+        // caches (measured, straight k_aggr 0.5, two threads: the parallel
+        // pass 7.2 to 7.7 ms a solve and the sums 2.4 to 3.1 ms, against 4.9
+        // to 5.3 and 1.3 ms on one)
+        let (mut cost, mut bar) = (0.0, 0.0);
+        let (mut worst, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
             let (x, u) = if trial { (kn.xt, kn.ut) } else { (kn.x, kn.u) };
             let kind = knot_kind(k, n);
             let xa: [f64; NX] = x.into();
@@ -603,19 +611,10 @@ impl Pronto<'_, '_, '_> {
             for (z, slot) in m.iter().zip(store.iter_mut()) {
                 *slot = z.unwrap_or(f64::INFINITY);
             }
-        });
-        let (mut cost, mut bar) = (0.0, 0.0);
-        let (mut worst, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
-        for kn in self.knots.iter().take(n + 1) {
             cost += kn.cost;
             bar += kn.barrier;
-            let m = if trial {
-                &kn.margins_trial
-            } else {
-                &kn.margins
-            };
             // margins that do not apply are stored as +inf: they change neither
-            for (j, z) in m.iter().enumerate() {
+            for (j, z) in store.iter().enumerate() {
                 worst = worst.max(-z);
                 if kn.rel.mask & (1 << j) == 0 {
                     least = least.min(*z);
@@ -640,14 +639,22 @@ impl Pronto<'_, '_, '_> {
             return Ok(());
         }
         let knots = self.knots.get_mut(..n).unwrap_or(&mut []);
+        // checked where computed: a scan on the calling thread afterwards
+        // reads half the Jacobians from the worker's cache (measured,
+        // straight k_aggr 0.5: 1.3 ms a solve on one thread, 2.4 to 3.2 ms
+        // on two)
+        let failed = AtomicBool::new(false);
         self.env.for_each_knot(knots, &|_, kn| {
             let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
             kn.a = a;
             kn.b = b;
+            if !(finite(&a) && finite(&b)) {
+                failed.store(true, Ordering::Relaxed);
+            }
         });
-        let bad = |kn: &Knot| !(finite(&kn.a) && finite(&kn.b));
-        if let Some(k) = self.knots.iter().take(n).position(bad) {
-            return Err(k);
+        if failed.load(Ordering::Relaxed) {
+            let bad = |kn: &Knot| !(finite(&kn.a) && finite(&kn.b));
+            return Err(self.knots.iter().take(n).position(bad).unwrap_or(0));
         }
         // any stabilising K defines a valid projection with the same fixed
         // points; recomputing it once per stage halves the linearisation
