@@ -487,6 +487,7 @@ struct Quadratic {
 /// cost-to-go `(pm, pv)` (Hessian, gradient) of the next knot becomes this
 /// knot's; returns the feedback and feedforward gains, or `None` where
 /// `R_uu + B^T P B` is not positive definite.
+#[inline(always)]
 fn riccati_step(
     a: &JacX,
     b: &JacU,
