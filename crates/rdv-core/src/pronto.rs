@@ -1650,16 +1650,20 @@ mod tests {
     use crate::scenario::Scenario;
     use std::vec;
 
-    /// Replanning's shift moves each knot's state, input and regulator gain
-    /// `shift` knots earlier and holds the last ones.
+    /// Replanning's shift moves each knot whole (state, input, regulator
+    /// gain, the last direction's linearisation and cost model) `shift`
+    /// knots earlier and holds the last one.
     #[test]
-    fn shift_moves_states_inputs_and_gains() {
+    fn shift_moves_states_inputs_gains_and_cost_models() {
         let mut knots = vec![Knot::default(); 5];
         for (k, kn) in knots.iter_mut().enumerate() {
             let f = k as f64 + 1.0;
             kn.x = State::repeat(f);
             kn.u = Input::repeat(-f);
             kn.k_reg = Gain::repeat(10.0 * f);
+            kn.a = JacX::repeat(2.0 * f);
+            kn.w_xx = JacX::repeat(3.0 * f);
+            kn.grad_u = Input::repeat(4.0 * f);
         }
         Workspace::new(&mut knots, &mut []).shift(2);
         for (k, kn) in knots.iter().enumerate() {
@@ -1667,6 +1671,52 @@ mod tests {
             assert_eq!(kn.x, State::repeat(f), "knot {k}");
             assert_eq!(kn.u, Input::repeat(-f), "knot {k}");
             assert_eq!(kn.k_reg, Gain::repeat(10.0 * f), "knot {k}");
+            assert_eq!(kn.a, JacX::repeat(2.0 * f), "knot {k}");
+            assert_eq!(kn.w_xx, JacX::repeat(3.0 * f), "knot {k}");
+            assert_eq!(kn.grad_u, Input::repeat(4.0 * f), "knot {k}");
+        }
+    }
+
+    /// A repair whose stored cost model is not positive definite (the sweep
+    /// fails: the window ends in the problem's terminal cost) or is finite
+    /// but wrong (the horizon's iterations correct the window's end) still
+    /// reaches the replan's optimum.
+    #[test]
+    fn a_repair_survives_a_bad_stored_cost_model() {
+        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let mut plan = vec![Knot::default(); p.knots()];
+        let mut log = vec![IterationRecord::default(); 4000];
+        let mut ws = Workspace::new(&mut plan, &mut log);
+        assert_eq!(
+            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
+            Status::Converged
+        );
+        let ahead = 10;
+        let mut x = plan[ahead].x;
+        x[crate::model::state::EZ] -= 2.0;
+        x[crate::model::state::EV] -= 1.0;
+        let p2 = p.advance(ahead, &x).unwrap();
+        let warm = Settings {
+            warm_start: true,
+            ..Settings::default()
+        };
+        let mut costs = vec![];
+        for scale in [None, Some(-1e6), Some(1e6)] {
+            let mut knots = plan.clone();
+            let mut ws = Workspace::new(&mut knots, &mut log);
+            ws.shift(ahead);
+            if let Some(scale) = scale {
+                for kn in ws.knots_mut() {
+                    kn.w_xx = JacX::identity() * scale;
+                }
+            }
+            let out = solve(&p2, &warm, &mut ws, &mut Silent);
+            assert_eq!(out.status, Status::Converged, "{scale:?}: {out:?}");
+            assert!(out.feasibility_iterations > 0, "{scale:?}: {out:?}");
+            costs.push(out.cost);
+        }
+        for c in &costs[1..] {
+            assert!((c - costs[0]).abs() < 1e-6 * costs[0], "{costs:?}");
         }
     }
 
