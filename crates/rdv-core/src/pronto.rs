@@ -460,8 +460,9 @@ struct Pronto<'p, 'w, 'e> {
     /// The stage and grid the regulator `K` was last computed for: within
     /// a stage the projection keeps its `K`.
     regulator: Option<(usize, usize)>,
-    /// The terminal cost of a repair window (see [`Pronto::repair`]); the
-    /// problem's own at the grid's end.
+    /// The terminal cost of a repair window (see [`Pronto::repair`]), set
+    /// only while the repair's window phase runs; the problem's own
+    /// otherwise.
     window_end: Option<CostToGo>,
 }
 
@@ -471,7 +472,6 @@ enum Direction {
     Failed(usize),
 }
 
-/// The kind of knot `k` on a grid of `n` steps.
 /// A knot's cost model for the search direction (SPEC 9, step 3): Hessian
 /// blocks `W` and gradient.
 struct Quadratic {
@@ -540,6 +540,7 @@ impl CostToGo {
     }
 }
 
+/// The kind of knot `k` on a grid of `n` steps.
 fn knot_kind(k: usize, n: usize) -> KnotKind {
     if k == 0 {
         KnotKind::First
@@ -584,7 +585,7 @@ impl Pronto<'_, '_, '_> {
     fn evaluate(&mut self, sp: &StageParams, trial: bool) -> Value {
         let (p, n, kappa) = (self.p, self.n, self.s.kappa);
         let sp = *sp;
-        let window_end = self.window_end.filter(|_| n < p.steps);
+        let window_end = self.window_end;
         // on the calling thread, summed as it goes: a knot's evaluation is
         // a fraction of a microsecond, less than a worker's wake-up and the
         // move of the trial trajectory and the margins between the cores'
@@ -702,7 +703,7 @@ impl Pronto<'_, '_, '_> {
         let first_order = curvature == Curvature::None;
         let (p, n) = (self.p, self.n);
         let sp = *sp;
-        let window_end = self.window_end.filter(|_| n < p.steps);
+        let window_end = self.window_end;
         // each knot's cost derivatives, independent of one another
         let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
         self.env.for_each_knot(knots, &|k, kn| {
