@@ -391,13 +391,14 @@ struct Replan {
 /// A receding-horizon replan: solve, fly 10 knots of the plan, meet a
 /// disturbance of the state (`disturb`) and of the problem (`change`, e.g.
 /// the wind), re-solve the advanced problem from the measured state with
-/// `settings` (`warm_start` set), warm-started from the shifted plan (its
-/// inputs retrimmed to the new wind with `retrim`).
+/// `settings` (`warm_start` set), warm-started from the shifted plan, which
+/// `prepare(workspace, planned, replanned)` may then adapt (e.g. retrim to
+/// the new wind).
 fn replan_with(
     settings: Settings,
     disturb: impl Fn(&mut State),
     change: impl Fn(&mut Problem),
-    retrim: bool,
+    prepare: impl Fn(&mut Workspace<'_>, &Problem, &Problem),
 ) -> Replan {
     let ahead = 10;
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
@@ -410,9 +411,7 @@ fn replan_with(
     let mut p2 = p.advance(ahead, &x).unwrap();
     change(&mut p2);
     ws.shift(ahead);
-    if retrim {
-        ws.retrim(&p.model, &p2.model.wind);
-    }
+    prepare(&mut ws, &p, &p2);
     let warm_settings = Settings {
         warm_start: true,
         ..settings
@@ -427,9 +426,16 @@ fn replan_with(
     }
 }
 
+/// The large disturbance of the replanning tests: 2 m higher and 1 m/s
+/// slower than planned.
+fn higher_and_slower(x: &mut State) {
+    x[state::EZ] -= 2.0;
+    x[state::EV] -= 1.0;
+}
+
 /// [`replan_with`] the default settings and the state disturbed only.
 fn replan(disturb: impl Fn(&mut State)) -> Replan {
-    replan_with(Settings::default(), disturb, |_| {}, false)
+    replan_with(Settings::default(), disturb, |_| {}, |_, _, _| {})
 }
 
 /// [`replan_with`] the default settings and the wind's north component
@@ -439,7 +445,11 @@ fn replan_in_wind(north: f64, retrim: bool) -> Replan {
         Settings::default(),
         |_| {},
         |p| p.model.wind.north += north,
-        retrim,
+        |ws, planned, replanned| {
+            if retrim {
+                ws.retrim(&planned.model, &replanned.model.wind);
+            }
+        },
     )
 }
 
@@ -494,10 +504,7 @@ fn warm_started_replan_after_a_large_disturbance_repairs_the_first_seconds() {
     // (7.5e-3 with the problem's terminal cost at the window's end), 2
     // horizon iterations (3), 3854 knot iterations against 20848 for a cold
     // solve of the same problem, 18.5 % (5313, 25 %)
-    let r = replan(|x| {
-        x[state::EZ] -= 2.0;
-        x[state::EV] -= 1.0;
-    });
+    let r = replan(higher_and_slower);
     let (warm, work) = (r.warm, knot_iterations(&r.log));
     let cold_same = check_replan(&warm, &r.problem, &r.knots);
     let cold_work = knot_iterations(&cold_same.log);
@@ -526,34 +533,21 @@ fn a_warm_start_from_states_and_inputs_alone_repairs_with_the_terminal_cost() {
     // a plan known by its states and inputs only (as read from a file): no
     // stored linearisation or cost model, so the repair window ends in the
     // problem's terminal cost, and the replan still reaches the optimum
-    let ahead = 10;
-    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-    let mut plan = vec![Knot::default(); p.knots()];
-    let mut log = vec![IterationRecord::default(); 4000];
-    let mut ws = Workspace::new(&mut plan, &mut log);
-    assert_eq!(
-        solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
-        Status::Converged
+    let r = replan_with(
+        Settings::default(),
+        higher_and_slower,
+        |_| {},
+        |ws, _, _| {
+            for kn in ws.knots_mut() {
+                let (x, u) = (kn.x, kn.u);
+                *kn = Knot::default();
+                kn.x = x;
+                kn.u = u;
+            }
+        },
     );
-    let mut x = plan[ahead].x;
-    x[state::EZ] -= 2.0;
-    x[state::EV] -= 1.0;
-    let p2 = p.advance(ahead, &x).unwrap();
-    let mut knots = vec![Knot::default(); p2.knots()];
-    let last = plan[plan.len() - 1];
-    let stored = plan.iter().skip(ahead).chain(core::iter::repeat(&last));
-    for (kn, old) in knots.iter_mut().zip(stored) {
-        kn.x = old.x;
-        kn.u = old.u;
-    }
-    let mut ws = Workspace::new(&mut knots, &mut log);
-    let warm_start = Settings {
-        warm_start: true,
-        ..Settings::default()
-    };
-    let warm = solve(&p2, &warm_start, &mut ws, &mut Silent);
-    assert!(warm.feasibility_iterations > 0, "{warm:?}");
-    check_replan(&warm, &p2, ws.knots());
+    assert!(r.warm.feasibility_iterations > 0, "{:?}", r.warm);
+    check_replan(&r.warm, &r.problem, &r.knots);
 }
 
 #[test]
@@ -563,15 +557,7 @@ fn a_budget_that_ends_the_warm_start_repair_still_returns_a_trajectory() {
         max_iterations: 5,
         ..Settings::default()
     };
-    let r = replan_with(
-        budget,
-        |x| {
-            x[state::EZ] -= 2.0;
-            x[state::EV] -= 1.0;
-        },
-        |_| {},
-        false,
-    );
+    let r = replan_with(budget, higher_and_slower, |_| {}, |_, _, _| {});
     let (out, p2) = (r.warm, r.problem);
     assert_eq!(out.status, Status::IterationLimit, "{out:?}");
     assert_eq!(out.feasibility_iterations, 5, "{out:?}");
