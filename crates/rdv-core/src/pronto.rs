@@ -572,7 +572,71 @@ struct Value {
     smallest_margin: f64,
 }
 
-impl Pronto<'_, '_, '_> {
+impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
+    /// A solver over the workspace's memory, at its first iteration.
+    fn new(
+        p: &'p Problem,
+        s: &'p Settings,
+        workspace: &'w mut Workspace<'_>,
+        env: &'e mut dyn Environment,
+        t0: Option<f64>,
+    ) -> Self {
+        Self {
+            p,
+            s,
+            knots: &mut *workspace.knots,
+            log: &mut *workspace.log,
+            log_len: 0,
+            env,
+            t0,
+            n: p.steps,
+            iteration: 0,
+            stage: 0,
+            decrement: f64::NAN,
+            phase: 0,
+            timing: Timing::default(),
+            linearised: None,
+            regulator: None,
+            window_end: None,
+        }
+    }
+
+    /// The desired curve (SPEC 7) into the knots, and no relaxation.
+    fn set_desired(&mut self) {
+        let (p, n) = (self.p, self.n);
+        for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
+            let (xd, ud) = p.desired(p.time(k));
+            kn.xd = xd;
+            kn.ud = ud;
+            kn.rel = Relaxation::default();
+        }
+    }
+
+    /// A warm start's first trajectory: the stored curve projected onto the
+    /// dynamics from the new initial state into the trial arrays, with the
+    /// stored regulator where the knots hold one (a shifted plan's: any
+    /// finite `K` defines a valid projection, and the plan's saves a
+    /// linearisation and a regulator sweep), else one along the curve.
+    /// `false` if that fails.
+    fn project_stored(&mut self) -> bool {
+        let n = self.n;
+        let stored = self.knots.iter().take(n).all(|kn| finite(&kn.k_reg))
+            && self.knots.iter().take(n).any(|kn| kn.k_reg.amax() > 0.0);
+        let ok = if stored {
+            self.regulator = Some((0, n));
+            true
+        } else {
+            self.linearise().is_ok()
+        };
+        // z keeps the plan's states until the first search direction: a
+        // repair expands the cost beyond its window about them
+        for kn in self.knots.iter_mut().take(n + 1) {
+            kn.z = kn.x;
+            kn.v = Input::zeros();
+        }
+        ok && self.project_curve(|_, kn| (kn.x, kn.u))
+    }
+
     fn elapsed(&mut self) -> f64 {
         match (self.t0, self.env.now()) {
             (Some(a), Some(b)) => b - a,
@@ -1011,8 +1075,10 @@ impl Pronto<'_, '_, '_> {
     /// start: the feasibility phase on `window` at full tracking (the
     /// problem itself there, the violated constraints elastic), then the
     /// rest of the stored curve projected again from the window's new end
-    /// (with the stored gains). Returns the smallest margin of the result
-    /// (`-inf` if that projection left the finite numbers).
+    /// (with the stored gains). Returns the smallest margin of the result,
+    /// or `-inf` if that projection left the finite numbers: SPEC 8's
+    /// initial inputs are then rolled out from the window's end instead, so
+    /// the knots stay a trajectory (a budget may end the solve there).
     ///
     /// The window ends in the plan's own model of the merit beyond it
     /// ([`Self::plan_cost_to_go`]) where the knots hold one, else in the
@@ -1037,6 +1103,9 @@ impl Pronto<'_, '_, '_> {
         let projected = self.project_curve(|k, kn| (if k == window { old } else { kn.x }, kn.u));
         if projected {
             self.accept();
+        } else {
+            let u0 = initial_inputs(&self.p.model, &self.p.uav0);
+            self.roll_from(window, &u0);
         }
         r.map(|_| {
             if projected {
@@ -1462,51 +1531,9 @@ pub fn solve(
     workspace.used = n + 1;
     workspace.log_len = 0;
     let s = settings;
-    let mut solver = Pronto {
-        p: problem,
-        s: settings,
-        knots: &mut *workspace.knots,
-        log: &mut *workspace.log,
-        log_len: 0,
-        env,
-        t0,
-        n,
-        iteration: 0,
-        stage: 0,
-        decrement: f64::NAN,
-        phase: 0,
-        timing: Timing::default(),
-        linearised: None,
-        regulator: None,
-        window_end: None,
-    };
-    for (k, kn) in solver.knots.iter_mut().enumerate().take(n + 1) {
-        let (xd, ud) = problem.desired(problem.time(k));
-        kn.xd = xd;
-        kn.ud = ud;
-        kn.rel = Relaxation::default();
-    }
-    let warm = s.warm_start && {
-        // project the stored curve onto the dynamics from the new x0, with
-        // the stored regulator where the knots hold one (a shifted plan's:
-        // any finite K defines a valid projection, and the plan's saves a
-        // linearisation and a regulator sweep), else one along the curve
-        let stored = solver.knots.iter().take(n).all(|kn| finite(&kn.k_reg))
-            && solver.knots.iter().take(n).any(|kn| kn.k_reg.amax() > 0.0);
-        let ok = if stored {
-            solver.regulator = Some((0, n));
-            true
-        } else {
-            solver.linearise().is_ok()
-        };
-        // z keeps the plan's states until the first search direction: a
-        // repair expands the cost beyond its window about them
-        for kn in solver.knots.iter_mut().take(n + 1) {
-            kn.z = kn.x;
-            kn.v = Input::zeros();
-        }
-        ok && solver.project_curve(|_, kn| (kn.x, kn.u))
-    };
+    let mut solver = Pronto::new(problem, settings, workspace, env, t0);
+    solver.set_desired();
+    let warm = s.warm_start && solver.project_stored();
     if warm {
         solver.accept();
     } else {
@@ -1721,6 +1748,59 @@ mod tests {
         }
     }
 
+    /// A repair whose stored tail no longer projects from the repaired
+    /// window's end (here: its gains blow the projection up) leaves a
+    /// trajectory all the same, the window's with SPEC 8's initial inputs
+    /// rolled out beyond it, and reports the warm start infeasible.
+    #[test]
+    fn a_repair_whose_tail_does_not_project_leaves_a_trajectory() {
+        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let mut plan = vec![Knot::default(); p.knots()];
+        let mut ws = Workspace::new(&mut plan, &mut []);
+        assert_eq!(
+            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
+            Status::Converged
+        );
+        let ahead = 10;
+        let mut x = plan[ahead].x;
+        x[crate::model::state::EZ] -= 2.0;
+        x[crate::model::state::EV] -= 1.0;
+        let p2 = p.advance(ahead, &x).unwrap();
+        let settings = Settings {
+            warm_start: true,
+            ..Settings::default()
+        };
+        let mut knots = plan.clone();
+        let mut log = vec![IterationRecord::default(); 100];
+        let mut ws = Workspace::new(&mut knots, &mut log);
+        ws.shift(ahead);
+        let mut env = Silent;
+        let mut solver = Pronto::new(&p2, &settings, &mut ws, &mut env, None);
+        solver.set_desired();
+        assert!(solver.project_stored());
+        solver.accept();
+        let sp = StageParams {
+            eps: settings.eps_initial,
+            delta: settings.delta_initial,
+            kappa: settings.kappa,
+            rho: settings.violation_weight,
+            tracking_scale: 1.0,
+        };
+        assert!(solver.evaluate(&sp, false).smallest_margin < 0.0);
+        let window = solver.repair_window().unwrap();
+        let n = solver.n;
+        for kn in &mut solver.knots[window + 1..n] {
+            kn.k_reg = Gain::repeat(1e300);
+        }
+        assert_eq!(solver.repair(window, &sp), Ok(f64::NEG_INFINITY));
+        let knots = &solver.knots[..=n];
+        assert_eq!(knots[0].x, p2.x0);
+        let gap = crate::solution::dynamics_gap(&p2, knots);
+        assert!(gap < 1e-9, "gap {gap:e}");
+        let u0 = initial_inputs(&p2.model, &p2.uav0);
+        assert!(knots[window..n].iter().all(|kn| kn.u == u0));
+    }
+
     /// At a converged-ish point, the directional derivative and curvature
     /// of `g(gamma) = h(P(xi + gamma zeta))` match the LQ model's.
     #[test]
@@ -1736,25 +1816,7 @@ mod tests {
         let mut ws = Workspace::new(&mut knots, &mut log);
         let _ = solve(&p, &settings, &mut ws, &mut Silent);
         let mut env = Silent;
-        let Workspace { knots, log, .. } = ws;
-        let mut solver = Pronto {
-            p: &p,
-            s: &settings,
-            knots,
-            log,
-            log_len: 0,
-            env: &mut env,
-            t0: None,
-            n: p.steps,
-            iteration: 10,
-            stage: 0,
-            decrement: 0.0,
-            phase: 2,
-            timing: Timing::default(),
-            linearised: None,
-            regulator: None,
-            window_end: None,
-        };
+        let mut solver = Pronto::new(&p, &settings, &mut ws, &mut env, None);
         let sp = StageParams {
             eps: 1e-3,
             delta: 0.5e-3,
