@@ -1618,21 +1618,20 @@ pub fn solve(
         // 13, 19).
         next_stage(&mut sp, s, s.eps_final);
     }
+    let mut finished = None;
     if result.is_ok() {
         solver.phase = 2;
-        result = solver
-            .continuation(
-                &mut sp,
-                s.eps_final,
-                (s.stage_tolerance, s.tolerance),
-                false,
-            )
-            .map(|_| ());
+        let tolerances = (s.stage_tolerance, s.tolerance);
+        match solver.continuation(&mut sp, s.eps_final, tolerances, false) {
+            Ok(v) => finished = Some(v),
+            Err(st) => result = Err(st),
+        }
     }
     if let Err(st) = result {
         out.status = st;
     }
-    let value = solver.evaluate(&sp, false);
+    // the continuation ends with the value of the trajectory it leaves
+    let value = finished.unwrap_or_else(|| solver.evaluate(&sp, false));
     out.iterations = solver.iteration;
     out.stages = solver.stage + 1;
     out.cost = value.cost;
