@@ -126,8 +126,7 @@ impl Model {
     pub fn error_dynamics<S: Scalar>(&self, x: &[S; NX], u: &[S; NU]) -> [S; NX] {
         let [ex, ey, _ez, ev, egamma, echi, ephi, vg, sg] = *x;
         let [thrust, roll_rate, cl, accel] = *u;
-        let sigma = self.path.curvature(sg);
-        let chi_g = self.path.heading(sg);
+        let (sigma, chi_g) = self.path.curvature_and_heading(sg);
         let v = ev + vg;
         let point_mass = PointMass {
             uav: &self.uav,

@@ -269,8 +269,15 @@ impl Path {
     /// Heading `chi_G(s_G)` \[rad\] as a generic scalar (exact derivatives:
     /// `dchi/ds = sigma`, `d2chi/ds2 = dsigma/ds`).
     pub fn heading<S: Scalar>(&self, s: S) -> S {
-        let (k, dk, _) = self.curvature_derivatives(s.re());
-        s.chain(self.heading_at(s.re()), k, dk)
+        self.curvature_and_heading(s).1
+    }
+
+    /// [`Self::curvature`] and [`Self::heading`] together, from one
+    /// evaluation of the curvature's derivatives (the error dynamics need
+    /// both).
+    pub fn curvature_and_heading<S: Scalar>(&self, s: S) -> (S, S) {
+        let (k, dk, d2k) = self.curvature_derivatives(s.re());
+        (s.chain(k, dk, d2k), s.chain(self.heading_at(s.re()), k, dk))
     }
 
     /// Arc lengths where the curvature changes character (transition ends),
