@@ -1,4 +1,5 @@
-//! Scenario files (issue 4): the shipped files equal the core's presets, and
+//! Scenario files (issue 4): the shipped files equal the core's presets (to
+//! the bit), and
 //! random mutations of a valid file never crash the tools: each either
 //! solves or is rejected with a named error.
 
@@ -11,10 +12,6 @@ use rdv_cli::Error;
 use rdv_core::pronto::Settings;
 use rdv_core::scenario::Scenario;
 
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
-}
-
 #[test]
 fn shipped_files_equal_the_core_presets() {
     for (text, preset) in [
@@ -26,34 +23,7 @@ fn shipped_files_equal_the_core_presets() {
             .to_core()
             .unwrap();
         assert_eq!(settings, Settings::default());
-        assert_eq!(sc.path.segments().len(), preset.path.segments().len());
-        for (a, b) in sc.path.segments().iter().zip(preset.path.segments()) {
-            assert!(close(a.length(), b.length()) && close(a.curvature(), b.curvature()));
-        }
-        assert!(close(sc.path.heading0, preset.path.heading0));
-        assert!(close(sc.uav0.course, preset.uav0.course));
-        assert!(close(sc.limits.roll_max, preset.limits.roll_max));
-        assert!(close(
-            sc.limits.flight_path_min,
-            preset.limits.flight_path_min
-        ));
-        assert!(close(sc.limits.roll_rate_max, preset.limits.roll_rate_max));
-        assert!(close(sc.limits.dock_course, preset.limits.dock_course));
-        assert!(close(sc.v_f, preset.v_f));
-        assert_eq!(
-            (sc.uav, sc.wind, sc.weights, sc.horizon),
-            (preset.uav, preset.wind, preset.weights, preset.horizon)
-        );
-        assert_eq!(
-            (sc.dt, sc.t_m, sc.s_f, sc.v0, sc.ugv_speed0),
-            (
-                preset.dt,
-                preset.t_m,
-                preset.s_f,
-                preset.v0,
-                preset.ugv_speed0
-            )
-        );
+        assert_eq!(sc, preset);
     }
     // the TOML round trip keeps every value
     let f = ScenarioFile::parse(STRAIGHT_TOML, "test").unwrap();

@@ -193,7 +193,9 @@ impl Scenario {
             t_m: 50.0,
             s_f: 2000.0,
             v0: 18.0,
-            v_f: 1.15 * limits.airspeed_min,
+            // 1.15 v_min (SPEC 10) written out: the product rounds to
+            // 13.799999999999999, one ulp from the scenario files' 13.8
+            v_f: 13.8,
             dt: 0.1,
             horizon: Horizon::Tail(20.0),
             weights: Weights::default(),
