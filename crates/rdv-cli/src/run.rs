@@ -18,7 +18,8 @@ use rdv_core::model::{NU, NX};
 use rdv_core::parallel::Pool;
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{
-    solve, Environment, IterationRecord, Knot, KnotWork, Outcome, Settings, Status, Workspace,
+    solve, Environment, IterationRecord, Knot, KnotSweep, KnotWork, Outcome, Settings, Status,
+    Workspace,
 };
 use rdv_core::solution::{dynamics_gap, rendezvous, ConstraintReport, Rendezvous};
 use std::path::Path;
@@ -116,8 +117,13 @@ impl Environment for Env<'_> {
     fn iteration(&mut self, record: &IterationRecord) {
         (self.progress)(record);
     }
-    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
-        self.pool.for_each_knot(knots, work);
+    fn for_each_knot(
+        &mut self,
+        knots: &mut [Knot],
+        work: &KnotWork<'_>,
+        sweep: &mut KnotSweep<'_>,
+    ) {
+        self.pool.for_each_knot(knots, work, sweep);
     }
 }
 

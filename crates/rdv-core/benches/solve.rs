@@ -14,7 +14,9 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use rdv_core::model::state;
 use rdv_core::parallel::Pool;
 use rdv_core::problem::Problem;
-use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, KnotWork, Settings, Workspace};
+use rdv_core::pronto::{
+    solve, Environment, IterationRecord, Knot, KnotSweep, KnotWork, Settings, Workspace,
+};
 use rdv_core::scenario::Scenario;
 use std::time::Instant;
 
@@ -23,8 +25,13 @@ impl Environment for Clock<'_> {
     fn now(&mut self) -> Option<f64> {
         Some(self.0.elapsed().as_secs_f64())
     }
-    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
-        self.1.for_each_knot(knots, work);
+    fn for_each_knot(
+        &mut self,
+        knots: &mut [Knot],
+        work: &KnotWork<'_>,
+        sweep: &mut KnotSweep<'_>,
+    ) {
+        self.1.for_each_knot(knots, work, sweep);
     }
 }
 
@@ -67,12 +74,11 @@ fn bench(c: &mut Criterion) {
             let t = out.timing;
             let per = |v: f64| 1e3 * v / out.iterations.max(1) as f64;
             eprintln!(
-                "{name} k_aggr {k} dt {dt}: {:?}, {} iterations, {} knots, {} B/knot; per iteration: linearisation {:.2} ms, direction {:.2} ms, line search {:.2} ms",
+                "{name} k_aggr {k} dt {dt}: {:?}, {} iterations, {} knots, {} B/knot; per iteration: direction {:.2} ms, line search {:.2} ms",
                 out.status,
                 out.iterations,
                 p.knots(),
                 Workspace::bytes_per_knot(),
-                per(t.linearisation),
                 per(t.direction),
                 per(t.line_search)
             );

@@ -8,8 +8,13 @@ use std::time::Instant;
 
 struct Env(Instant, rdv_core::parallel::Pool);
 impl Environment for Env {
-    fn for_each_knot(&mut self, knots: &mut [Knot], work: &rdv_core::pronto::KnotWork<'_>) {
-        self.1.for_each_knot(knots, work);
+    fn for_each_knot(
+        &mut self,
+        knots: &mut [Knot],
+        work: &rdv_core::pronto::KnotWork<'_>,
+        sweep: &mut rdv_core::pronto::KnotSweep<'_>,
+    ) {
+        self.1.for_each_knot(knots, work, sweep);
     }
     fn now(&mut self) -> Option<f64> {
         Some(self.0.elapsed().as_secs_f64())

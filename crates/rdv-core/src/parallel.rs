@@ -3,18 +3,18 @@
 //! cores. The knots' linearisation and cost derivatives are independent of
 //! one another and the solver sums over knots itself, in order, so a solve
 //! gives the same result to the last bit on any number of threads. The
-//! Riccati sweep and the projection are recursions in time and stay on the
-//! calling thread, and so does the evaluation of a trajectory (cheaper per
-//! knot than handing it over).
+//! Riccati sweeps are recursions in time: they run on the calling thread,
+//! each knot's step as soon as that knot's work is done, while the workers
+//! go on with the knots before it. The projection and the evaluation of a
+//! trajectory stay on the calling thread (a knot's evaluation is cheaper
+//! than handing it over).
 //!
 //! [`Environment::for_each_knot`]: crate::pronto::Environment::for_each_knot
 extern crate std;
 
-use crate::pronto::{Environment, Knot, KnotWork};
-
-/// Fewest knots a thread is given at a time: a knot's work is a few
-/// microseconds, a hand-over about one.
-const MIN_KNOTS_PER_TASK: usize = 64;
+use crate::pronto::{Environment, Knot, KnotSweep, KnotWork, Silent};
+use core::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Mutex};
 
 /// A pool of worker threads. As an [`Environment`] itself it has no clock
 /// and no progress sink.
@@ -68,39 +68,97 @@ impl Pool {
         self.threads
     }
 
-    /// Runs `work(k, &mut knots[k])` for every knot: the knots split into
-    /// one contiguous block per thread, the last block (where the backward
-    /// Riccati sweep starts, on the calling thread) on the calling thread,
-    /// so that its data is in that core's cache.
-    pub fn for_each_knot(&self, knots: &mut [Knot], work: &KnotWork<'_>) {
-        let block = knots.len().div_ceil(self.threads).max(MIN_KNOTS_PER_TASK);
-        let run = |offset: usize, chunk: &mut [Knot]| {
-            for (i, kn) in chunk.iter_mut().enumerate() {
-                work(offset + i, kn);
-            }
-        };
-        let Some(pool) = self.pool.as_ref().filter(|_| block < knots.len()) else {
-            run(0, knots);
+    /// [`Environment::for_each_knot`] with the sweep behind the work: the
+    /// knots split into chunks of 32 from the last one down, which every
+    /// thread takes in that order as it is free; the calling thread sweeps
+    /// each chunk as soon as it is done, and takes a chunk of work itself
+    /// whenever the next one to sweep is still being worked on elsewhere. A
+    /// chunk moves between threads whole (the queue hands it out, a channel
+    /// brings it back), so every knot has one owner at a time.
+    pub fn for_each_knot(
+        &self,
+        knots: &mut [Knot],
+        work: &KnotWork<'_>,
+        sweep: &mut KnotSweep<'_>,
+    ) {
+        let len = knots.len();
+        let Some(pool) = self.pool.as_ref().filter(|_| len > SWEEP_CHUNK) else {
+            Silent.for_each_knot(knots, work, sweep);
             return;
         };
-        pool.in_place_scope(|scope| {
-            let mut rest = knots;
-            let mut offset = 0;
-            while rest.len() > block {
-                let (head, tail) = rest.split_at_mut(block);
-                let start = offset;
-                scope.spawn(move |_| run(start, head));
-                offset += block;
-                rest = tail;
+        let chunks = len.div_ceil(SWEEP_CHUNK);
+        // chunk c: knots [len - (c + 1) C, len - c C), the first one shorter
+        let queue = Mutex::new(knots.rchunks_mut(SWEEP_CHUNK).enumerate());
+        let stop = AtomicBool::new(false);
+        let take = || {
+            if stop.load(Ordering::Relaxed) {
+                return None;
             }
-            run(offset, rest);
+            let (c, chunk) = queue.lock().unwrap_or_else(|e| e.into_inner()).next()?;
+            let start = len - c * SWEEP_CHUNK - chunk.len();
+            for (i, kn) in chunk.iter_mut().enumerate() {
+                work(start + i, kn);
+            }
+            Some((c, chunk))
+        };
+        let (done, back) = mpsc::channel();
+        let mut ready: std::vec::Vec<Option<&mut [Knot]>> = (0..chunks).map(|_| None).collect();
+        pool.in_place_scope(|scope| {
+            for _ in 1..self.threads {
+                let done = done.clone();
+                let take = &take;
+                scope.spawn(move |_| {
+                    while let Some(item) = take() {
+                        if done.send(item).is_err() {
+                            break;
+                        }
+                    }
+                });
+            }
+            // the workers hold the only senders: if they all ended without
+            // handing a chunk back, the sweep ends instead of waiting
+            drop(done);
+            'sweep: for c in 0..chunks {
+                let chunk = loop {
+                    if let Some(chunk) = ready.get_mut(c).and_then(Option::take) {
+                        break chunk;
+                    }
+                    let arrived = match back.try_recv() {
+                        Ok(item) => Some(item),
+                        Err(_) => take().or_else(|| back.recv().ok()),
+                    };
+                    let Some((i, chunk)) = arrived else {
+                        break 'sweep;
+                    };
+                    if let Some(slot) = ready.get_mut(i) {
+                        *slot = Some(chunk);
+                    }
+                };
+                let start = len - c * SWEEP_CHUNK - chunk.len();
+                for (i, kn) in chunk.iter_mut().enumerate().rev() {
+                    if !sweep(start + i, kn) {
+                        stop.store(true, Ordering::Relaxed);
+                        break 'sweep;
+                    }
+                }
+            }
+            drop(back);
         });
     }
 }
 
+/// Knots per chunk of the pipelined sweep: a knot's work is about two
+/// microseconds, its sweep step one.
+const SWEEP_CHUNK: usize = 32;
+
 impl Environment for Pool {
-    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
-        Pool::for_each_knot(self, knots, work);
+    fn for_each_knot(
+        &mut self,
+        knots: &mut [Knot],
+        work: &KnotWork<'_>,
+        sweep: &mut KnotSweep<'_>,
+    ) {
+        Pool::for_each_knot(self, knots, work, sweep);
     }
 }
 
@@ -108,21 +166,36 @@ impl Environment for Pool {
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {
     use super::*;
-    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::atomic::AtomicUsize;
     use std::vec;
 
+    /// Every knot's work once with its index, and the sweep over every knot
+    /// from the last down, each after its work, on the calling thread.
     #[test]
-    fn every_knot_once_with_its_index() {
+    fn work_on_every_knot_once_then_the_sweep_in_order() {
+        let caller = std::thread::current().id();
         for threads in [1, 2, 3, 8] {
             let pool = Pool::new(threads).unwrap();
-            for len in [0, 1, 63, 64, 65, 129, 1000] {
+            for len in [0, 1, 31, 32, 33, 65, 129, 1000] {
                 let mut knots = vec![Knot::default(); len];
                 let calls = AtomicUsize::new(0);
-                pool.for_each_knot(&mut knots, &|k, kn| {
-                    calls.fetch_add(1, Ordering::Relaxed);
-                    kn.x[0] += k as f64 + 1.0;
-                });
+                let mut order = vec![];
+                pool.for_each_knot(
+                    &mut knots,
+                    &|k, kn| {
+                        calls.fetch_add(1, Ordering::Relaxed);
+                        kn.x[0] += k as f64 + 1.0;
+                    },
+                    &mut |k, kn| {
+                        assert_eq!(std::thread::current().id(), caller);
+                        assert_eq!(kn.x[0], k as f64 + 1.0, "swept before its work");
+                        kn.x[1] = 1.0;
+                        order.push(k);
+                        true
+                    },
+                );
                 assert_eq!(calls.load(Ordering::Relaxed), len);
+                assert_eq!(order, (0..len).rev().collect::<vec::Vec<_>>());
                 for (k, kn) in knots.iter().enumerate() {
                     assert_eq!(kn.x[0], k as f64 + 1.0, "{threads} threads, {len} knots");
                 }
@@ -130,30 +203,50 @@ mod tests {
         }
     }
 
+    /// A sweep step that returns `false` is the last one.
     #[test]
-    fn blocks_run_on_several_threads() {
-        let pool = Pool::new(2).unwrap();
-        let mut knots = vec![Knot::default(); 4 * MIN_KNOTS_PER_TASK];
-        let caller = std::thread::current().id();
-        let elsewhere = AtomicUsize::new(0);
-        pool.for_each_knot(&mut knots, &|_, _| {
-            if std::thread::current().id() != caller {
-                elsewhere.fetch_add(1, Ordering::Relaxed);
-            }
-        });
-        // the first block on the worker, the last on the calling thread
-        assert_eq!(elsewhere.load(Ordering::Relaxed), 2 * MIN_KNOTS_PER_TASK);
+    fn the_sweep_ends_at_the_first_false() {
+        for threads in [1, 2] {
+            let pool = Pool::new(threads).unwrap();
+            let mut knots = vec![Knot::default(); 500];
+            let mut swept = vec![];
+            pool.for_each_knot(&mut knots, &|_, _| {}, &mut |k, _| {
+                swept.push(k);
+                k != 300
+            });
+            assert_eq!(swept, (300..500).rev().collect::<vec::Vec<_>>());
+        }
     }
 
+    /// With two threads the work runs on both (whichever takes the first
+    /// chunk is held up in it long enough for the other to take the rest),
+    /// with one on the calling thread alone.
     #[test]
-    fn one_thread_is_the_calling_thread() {
-        let pool = Pool::new(1).unwrap();
-        assert!(pool.pool.is_none());
-        let mut knots = vec![Knot::default(); 4 * MIN_KNOTS_PER_TASK];
+    fn work_runs_on_the_workers_too() {
         let caller = std::thread::current().id();
-        pool.for_each_knot(&mut knots, &|_, _| {
-            assert_eq!(std::thread::current().id(), caller);
-        });
+        for (threads, shared) in [(1, false), (2, true)] {
+            let pool = Pool::new(threads).unwrap();
+            let len = 8 * SWEEP_CHUNK;
+            let mut knots = vec![Knot::default(); len];
+            let elsewhere = AtomicUsize::new(0);
+            pool.for_each_knot(
+                &mut knots,
+                &|k, _| {
+                    if std::thread::current().id() != caller {
+                        elsewhere.fetch_add(1, Ordering::Relaxed);
+                    }
+                    if k == len - 1 {
+                        std::thread::sleep(std::time::Duration::from_millis(200));
+                    }
+                },
+                &mut |_, _| true,
+            );
+            assert_eq!(
+                elsewhere.load(Ordering::Relaxed) > 0,
+                shared,
+                "{threads} threads"
+            );
+        }
     }
 
     #[test]

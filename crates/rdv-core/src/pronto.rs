@@ -228,6 +228,10 @@ pub struct IterationRecord {
 /// Work on one knot: `work(k, knot)` for knot index `k`.
 pub type KnotWork<'a> = dyn Fn(usize, &mut Knot) + Sync + 'a;
 
+/// One step of a backward sweep through the knots: `sweep(k, knot)` for knot
+/// index `k`; `false` ends the sweep.
+pub type KnotSweep<'a> = dyn FnMut(usize, &mut Knot) -> bool + 'a;
+
 /// What the solver needs from its caller: a clock, a progress sink and,
 /// optionally, worker threads.
 pub trait Environment {
@@ -241,12 +245,26 @@ pub trait Environment {
     /// Runs `work(k, &mut knots[k])` for every knot, in any order and on any
     /// threads: each call reads and writes its own knot only, so the result
     /// does not depend on how the calls are spread (the solver sums over
-    /// knots itself, in order). The default runs them in order on the
-    /// calling thread; see `rdv_core::parallel` (feature `parallel`) for a
-    /// thread pool.
-    fn for_each_knot(&mut self, knots: &mut [Knot], work: &KnotWork<'_>) {
+    /// knots itself, in order). Then, or already while later work runs,
+    /// runs `sweep(k, &mut knots[k])` on the calling thread for `k` from
+    /// the last knot down to the first, each after `work(k)` and
+    /// `sweep(k + 1)`, until a sweep returns `false` (the remaining work may
+    /// then be left undone). The default runs the work in order on the
+    /// calling thread, then the sweep; see `rdv_core::parallel` (feature
+    /// `parallel`) for a thread pool that runs the sweep behind the work.
+    fn for_each_knot(
+        &mut self,
+        knots: &mut [Knot],
+        work: &KnotWork<'_>,
+        sweep: &mut KnotSweep<'_>,
+    ) {
         for (k, kn) in knots.iter_mut().enumerate() {
             work(k, kn);
+        }
+        for (k, kn) in knots.iter_mut().enumerate().rev() {
+            if !sweep(k, kn) {
+                break;
+            }
         }
     }
 }
@@ -402,10 +420,10 @@ impl<'a> Workspace<'a> {
 /// Where a solve spent its time \[s\] (measured with the caller's clock; zero without one).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Timing {
-    /// Linearising the dynamics (Jacobians) and the regulator's Riccati sweep.
-    pub linearisation: f64,
-    /// The search direction: cost and RK4 second derivatives, the Riccati
-    /// sweep and forward pass.
+    /// The search directions: the dynamics' Jacobians, the cost (and RK4)
+    /// second derivatives, the regulator's and the direction's Riccati
+    /// sweeps (run behind the per-knot work, so not timed apart) and the
+    /// forward passes.
     pub direction: f64,
     /// The line search (projections and cost evaluations).
     pub line_search: f64,
@@ -467,9 +485,13 @@ struct Pronto<'p, 'w, 'e> {
 }
 
 enum Direction {
-    Found { dh: f64 },
+    Found {
+        dh: f64,
+    },
     NotPositiveDefinite,
     Failed(usize),
+    /// The dynamics' Jacobians or the regulator failed at this knot.
+    Linearisation(usize),
 }
 
 /// A knot's cost model for the search direction (SPEC 9, step 3): Hessian
@@ -480,6 +502,39 @@ struct Quadratic {
     uu: SMatrix<f64, NU, NU>,
     x: State,
     u: Input,
+}
+
+/// The projection regulator's weights (SPEC 9, step 1): `Q_r dt`, `R_r dt`
+/// and the terminal `P_r`.
+struct Regulator {
+    q: JacX,
+    r: SMatrix<f64, NU, NU>,
+    terminal: JacX,
+}
+
+impl Regulator {
+    fn new(p: &Problem) -> Self {
+        let w = &p.weights;
+        Self {
+            q: JacX::from_diagonal(&SVector::from(w.q_reg.map(|v| v * p.dt))),
+            r: SMatrix::from_diagonal(&SVector::from(w.r_reg.map(|v| v * p.dt))),
+            terminal: JacX::from_diagonal(&SVector::from(w.p_reg)),
+        }
+    }
+
+    /// One backward step of the regulator's discrete Riccati recursion
+    /// through dynamics `(a, b)`: the next knot's cost-to-go `pm` becomes
+    /// this knot's; returns the gain, or `None` if the step fails.
+    #[inline(always)]
+    fn step(&self, a: &JacX, b: &JacU, pm: &mut JacX) -> Option<Gain> {
+        let bt_p = b.transpose() * *pm;
+        let chol = (self.r + bt_p * b).cholesky()?;
+        let gain = chol.solve(&(bt_p * a));
+        let acl = a - b * gain;
+        let next = self.q + a.transpose() * *pm * acl;
+        *pm = 0.5 * (next + next.transpose());
+        finite(pm).then_some(gain)
+    }
 }
 
 /// One step of the backward Riccati sweep of the search direction (SPEC 9,
@@ -537,6 +592,20 @@ impl CostToGo {
         h.fixed_view_mut::<NX, NX>(0, 0)
             .copy_from(&(self.hessian * scale));
         (g, h)
+    }
+}
+
+/// The Jacobians `A = dF/dx`, `B = dF/du` of knot `kn`'s step into the knot,
+/// setting `bad` if they are not finite: checked where computed, as a scan
+/// on the calling thread afterwards reads the worker's Jacobians from its
+/// cache (measured, straight k_aggr 0.5: 1.3 ms a solve on one thread, 2.4
+/// to 3.2 ms on two).
+fn linearise_at(p: &Problem, kn: &mut Knot, bad: &AtomicBool) {
+    let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
+    kn.a = a;
+    kn.b = b;
+    if !(finite(&a) && finite(&b)) {
+        bad.store(true, Ordering::Relaxed);
     }
 }
 
@@ -696,82 +765,89 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
         }
     }
 
-    /// Linearises the dynamics along the current trajectory (unless that is
-    /// already done) and, at the first linearisation of a stage, computes
-    /// the regulator `K` of the projection operator along it (SPEC 9, step 1).
+    /// Linearises the dynamics along the current trajectory and computes the
+    /// regulator `K` of the projection operator along it (SPEC 9, step 1),
+    /// apart from a search direction (which does both itself, see
+    /// [`Self::direction`]): a warm start without stored gains projects
+    /// with these. `Err(k)`: they failed at knot `k`.
     fn linearise(&mut self) -> Result<(), usize> {
         let (p, n) = (self.p, self.n);
-        if self.linearised == Some(n) {
-            return Ok(());
+        let bad_jacobian = AtomicBool::new(false);
+        let reg = Regulator::new(p);
+        let mut pm = reg.terminal;
+        let mut failed = None;
+        let mut swept = n + 1;
+        let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
+        self.env.for_each_knot(
+            knots,
+            &|k, kn| {
+                if k < n {
+                    linearise_at(p, kn, &bad_jacobian);
+                }
+            },
+            &mut |k, kn| {
+                swept = k;
+                if k >= n {
+                    return true;
+                }
+                match reg.step(&kn.a, &kn.b, &mut pm) {
+                    Some(gain) if !bad_jacobian.load(Ordering::Relaxed) => {
+                        kn.k_reg = gain;
+                        true
+                    }
+                    _ => {
+                        failed = Some(k);
+                        false
+                    }
+                }
+            },
+        );
+        if bad_jacobian.load(Ordering::Relaxed) {
+            return Err(self.first_bad_jacobian());
         }
-        let knots = self.knots.get_mut(..n).unwrap_or(&mut []);
-        // checked where computed: a scan on the calling thread afterwards
-        // reads half the Jacobians from the worker's cache (measured,
-        // straight k_aggr 0.5: 1.3 ms a solve on one thread, 2.4 to 3.2 ms
-        // on two)
-        let failed = AtomicBool::new(false);
-        self.env.for_each_knot(knots, &|_, kn| {
-            let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
-            kn.a = a;
-            kn.b = b;
-            if !(finite(&a) && finite(&b)) {
-                failed.store(true, Ordering::Relaxed);
-            }
-        });
-        if failed.load(Ordering::Relaxed) {
-            let bad = |kn: &Knot| !(finite(&kn.a) && finite(&kn.b));
-            return Err(self.knots.iter().take(n).position(bad).unwrap_or(0));
-        }
-        // any stabilising K defines a valid projection with the same fixed
-        // points; recomputing it once per stage halves the linearisation
-        // (measured: same iterations on straight, 584 against 597 on turn90)
-        if self.regulator != Some((self.stage, n)) {
-            self.regulate()?;
-            self.regulator = Some((self.stage, n));
+        if let Some(k) = failed.or((swept != 0).then_some(swept)) {
+            return Err(k);
         }
         self.linearised = Some(n);
+        self.regulator = Some((self.stage, n));
         Ok(())
     }
 
-    /// The regulator `K` along the linearisation (discrete Riccati, backward).
-    fn regulate(&mut self) -> Result<(), usize> {
+    /// The first knot whose Jacobians are not finite (a pass that found
+    /// one may have stopped before computing every knot's).
+    fn first_bad_jacobian(&self) -> usize {
         let (p, n) = (self.p, self.n);
-        let w = &p.weights;
-        let mut pm = JacX::from_diagonal(&SVector::from(w.p_reg));
-        let q = JacX::from_diagonal(&SVector::from(w.q_reg.map(|v| v * p.dt)));
-        let r = SMatrix::<f64, NU, NU>::from_diagonal(&SVector::from(w.r_reg.map(|v| v * p.dt)));
-        for k in (0..n).rev() {
-            let Some(kn) = self.knots.get_mut(k) else {
-                return Err(k);
-            };
-            let bt_p = kn.b.transpose() * pm;
-            let s = r + bt_p * kn.b;
-            let Some(chol) = s.cholesky() else {
-                return Err(k);
-            };
-            let gain = chol.solve(&(bt_p * kn.a));
-            let acl = kn.a - kn.b * gain;
-            pm = q + kn.a.transpose() * pm * acl;
-            pm = 0.5 * (pm + pm.transpose());
-            if !finite(&pm) {
-                return Err(k);
-            }
-            kn.k_reg = gain;
-        }
-        Ok(())
+        let bad = self.knots.iter().take(n).position(|kn| {
+            let (_, a, b) = step_jacobian(&p.model, &kn.x, &kn.u, p.dt);
+            !(finite(&a) && finite(&b))
+        });
+        bad.unwrap_or(0)
     }
 
     /// Search direction by the backward Riccati sweep and forward pass
     /// (SPEC 9, steps 2-3) with the second derivatives `curvature` names.
+    /// Linearises the dynamics along the current trajectory first unless
+    /// that is done, and at the first linearisation of a stage computes the
+    /// projection's regulator `K` along it (SPEC 9, step 1): any stabilising
+    /// `K` defines a valid projection with the same fixed points, and
+    /// recomputing it once per stage halves the linearisation (measured:
+    /// same iterations on straight, 584 against 597 on turn90). The knots'
+    /// Jacobians and cost derivatives are computed in one pass and the
+    /// sweeps run behind it ([`Environment::for_each_knot`]).
     fn direction(&mut self, sp: &StageParams, curvature: Curvature, pd: bool) -> Direction {
         let first_order = curvature == Curvature::None;
         let (p, n) = (self.p, self.n);
         let sp = *sp;
         let window_end = self.window_end;
-        // each knot's cost derivatives, independent of one another
-        let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
-        self.env.for_each_knot(knots, &|k, kn| {
+        let jacobians = self.linearised != Some(n);
+        let regulate = jacobians && self.regulator != Some((self.stage, n));
+        let bad_jacobian = AtomicBool::new(false);
+        // each knot's Jacobians and cost derivatives, independent of one another
+        let work = |k: usize, kn: &mut Knot| {
             let kind = knot_kind(k, n);
+            if jacobians && kind != KnotKind::Terminal {
+                linearise_at(p, kn, &bad_jacobian);
+            }
             let u = if kind == KnotKind::Terminal {
                 Input::zeros()
             } else {
@@ -810,17 +886,40 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             kn.w_xx = h.fixed_view::<NX, NX>(0, 0).into_owned();
             kn.w_ux = h.fixed_view::<NU, NX>(NX, 0).into_owned();
             kn.w_uu = h.fixed_view::<NU, NU>(NX, NX).into_owned();
-        });
-        let Some(last) = self.knots.get(n) else {
-            return Direction::Failed(n);
         };
-        let mut pm: JacX = last.w_xx;
-        let mut pv = last.grad_x;
-        let mut lambda = last.grad_x;
-        for k in (0..n).rev() {
-            let Some(kn) = self.knots.get_mut(k) else {
-                return Direction::Failed(k);
-            };
+        let reg = Regulator::new(p);
+        let mut pm_reg = reg.terminal;
+        let mut pm = JacX::zeros();
+        let mut pv = State::zeros();
+        let mut lambda = State::zeros();
+        let mut failure = None;
+        // the last knot swept: a caller's environment that ends the sweep
+        // early is a failure, not a direction
+        let mut swept = n + 1;
+        let mut sweep = |k: usize, kn: &mut Knot| -> bool {
+            swept = k;
+            if k >= n {
+                pm = kn.w_xx;
+                pv = kn.grad_x;
+                lambda = kn.grad_x;
+                return true;
+            }
+            if bad_jacobian.load(Ordering::Relaxed) {
+                return false;
+            }
+            let (a, b) = (kn.a, kn.b);
+            if regulate {
+                let Some(gain) = reg.step(&a, &b, &mut pm_reg) else {
+                    failure = Some(Direction::Linearisation(k));
+                    return false;
+                };
+                kn.k_reg = gain;
+            }
+            if failure.is_some() {
+                // the linearisation and regulator are still completed, for
+                // the first-order direction that follows a failed one
+                return true;
+            }
             let (gx, gu) = (kn.grad_x, kn.grad_u);
             // W_k: Hessian of l plus the projection's second-order term (SPEC 9, step 3)
             let (mut wxx, mut wux, mut wuu) = (kn.w_xx, kn.w_ux, kn.w_uu);
@@ -830,7 +929,6 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
                 wux += hf.fixed_view::<NU, NX>(NX, 0);
                 wuu += hf.fixed_view::<NU, NU>(NX, NX);
             }
-            let (a, b) = (kn.a, kn.b);
             let w = Quadratic {
                 xx: wxx,
                 ux: wux,
@@ -839,17 +937,44 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
                 u: gu,
             };
             let Some((k_lq, k_ff)) = riccati_step(&a, &b, &w, &mut pm, &mut pv) else {
-                return Direction::NotPositiveDefinite;
+                failure = Some(Direction::NotPositiveDefinite);
+                return jacobians;
             };
             // closed-loop costate of the projection (SPEC 9, step 2)
             // (A - B K)^T lambda + gx - K^T gu without forming A - B K
             lambda =
                 a.transpose() * lambda + gx - kn.k_reg.transpose() * (b.transpose() * lambda + gu);
             if !(finite(&lambda) && finite(&pv) && finite(&pm)) {
-                return Direction::Failed(k);
+                failure = Some(Direction::Failed(k));
+                return jacobians;
             }
             kn.k_lq = k_lq;
             kn.k_ff = k_ff;
+            true
+        };
+        let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
+        self.env.for_each_knot(knots, &work, &mut sweep);
+        if bad_jacobian.load(Ordering::Relaxed) {
+            return Direction::Linearisation(self.first_bad_jacobian());
+        }
+        if let Some(Direction::Linearisation(k)) = failure {
+            return Direction::Linearisation(k);
+        }
+        if swept == 0 {
+            if jacobians {
+                self.linearised = Some(n);
+            }
+            if regulate {
+                self.regulator = Some((self.stage, n));
+            }
+        }
+        match failure {
+            Some(f) => return f,
+            None if swept != 0 => return Direction::Failed(swept),
+            None => {}
+        }
+        if self.knots.len() <= n {
+            return Direction::Failed(n);
         }
         let mut z = State::zeros();
         let mut dh = 0.0;
@@ -1226,14 +1351,6 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             short_prev = false;
             loop {
                 let t_start = self.elapsed();
-                if let Err(k) = self.linearise() {
-                    return Err(Status::NumericalFailure {
-                        phase: Phase::Linearisation,
-                        knot: k,
-                    });
-                }
-                let t_linearised = self.elapsed();
-                self.timing.linearisation += t_linearised - t_start;
                 let second = backoff == 0
                     && if s.second_order_switch == 0 {
                         self.iteration >= s.first_order_iterations
@@ -1271,9 +1388,15 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
                             knot: k,
                         })
                     }
+                    Direction::Linearisation(k) => {
+                        return Err(Status::NumericalFailure {
+                            phase: Phase::Linearisation,
+                            knot: k,
+                        })
+                    }
                 };
                 let t_direction = self.elapsed();
-                self.timing.direction += t_direction - t_linearised;
+                self.timing.direction += t_direction - t_start;
                 let decrement = -dh;
                 self.decrement = decrement;
                 let scale = value.merit.abs().max(1.0);
@@ -1798,6 +1921,41 @@ mod tests {
         assert!(gap < 1e-9, "gap {gap:e}");
         let u0 = initial_inputs(&p2.model, &p2.uav0);
         assert!(knots[window..n].iter().all(|kn| kn.u == u0));
+    }
+
+    /// A direction along a trajectory whose Jacobians are not finite at two
+    /// knots reports a linearisation failure at the first of them, on one
+    /// thread or two (where the pass may stop before the first is reached).
+    #[test]
+    fn non_finite_jacobians_fail_the_direction_at_the_first_bad_knot() {
+        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let settings = Settings::default();
+        let mut plan = vec![Knot::default(); p.knots()];
+        let mut ws = Workspace::new(&mut plan, &mut []);
+        assert_eq!(
+            solve(&p, &settings, &mut ws, &mut Silent).status,
+            Status::Converged
+        );
+        plan[400].x[crate::model::state::EV] = f64::NAN;
+        plan[900].u[crate::model::input::LIFT] = f64::INFINITY;
+        let sp = StageParams {
+            eps: 1e-4,
+            delta: 1e-6,
+            kappa: 1.0,
+            rho: 20.0,
+            tracking_scale: 1.0,
+        };
+        let mut silent = Silent;
+        let mut pool = crate::parallel::Pool::new(2).unwrap();
+        let envs: [&mut dyn Environment; 2] = [&mut silent, &mut pool];
+        for env in envs {
+            let mut knots = plan.clone();
+            let mut ws = Workspace::new(&mut knots, &mut []);
+            let mut solver = Pronto::new(&p, &settings, &mut ws, env, None);
+            let dir = solver.direction(&sp, Curvature::None, false);
+            assert!(matches!(dir, Direction::Linearisation(400)));
+            assert_eq!(solver.linearised, None);
+        }
     }
 
     /// At a converged-ish point, the directional derivative and curvature

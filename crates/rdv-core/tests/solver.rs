@@ -693,3 +693,42 @@ fn worker_threads_give_the_same_solution_to_the_last_bit() {
         }
     }
 }
+
+/// An environment whose sweep stops short of the first knot (a caller's
+/// broken [`Environment::for_each_knot`]).
+struct ShortSweep;
+impl Environment for ShortSweep {
+    fn for_each_knot(
+        &mut self,
+        knots: &mut [Knot],
+        work: &rdv_core::pronto::KnotWork<'_>,
+        sweep: &mut rdv_core::pronto::KnotSweep<'_>,
+    ) {
+        for (k, kn) in knots.iter_mut().enumerate() {
+            work(k, kn);
+        }
+        for (k, kn) in knots.iter_mut().enumerate().rev().take(10) {
+            sweep(k, kn);
+        }
+    }
+}
+
+#[test]
+fn an_environment_that_ends_the_sweep_early_is_a_numerical_failure() {
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut ws = Workspace::new(&mut knots, &mut []);
+    let out = solve(&p, &Settings::default(), &mut ws, &mut ShortSweep);
+    // the last ten knots swept: the direction stops at the eleventh from the end
+    let knot = p.knots() - 10;
+    assert_eq!(
+        out.status,
+        Status::NumericalFailure {
+            phase: rdv_core::pronto::Phase::Direction,
+            knot
+        },
+        "{out:?}"
+    );
+    assert_eq!(out.iterations, 0);
+    assert!(dynamics_gap(&p, ws.knots()) < 1e-9);
+}
