@@ -1800,6 +1800,30 @@ mod tests {
     use crate::scenario::Scenario;
     use std::vec;
 
+    /// The straight `k_aggr = 0.5` plan, solved.
+    fn plan() -> (Problem, vec::Vec<Knot>) {
+        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let mut plan = vec![Knot::default(); p.knots()];
+        let mut ws = Workspace::new(&mut plan, &mut []);
+        assert_eq!(
+            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
+            Status::Converged
+        );
+        (p, plan)
+    }
+
+    /// Knots into the plan at which the replans start (one second).
+    const AHEAD: usize = 10;
+
+    /// The plan's problem [`AHEAD`] knots in, from 2 m higher and 1 m/s
+    /// slower than planned.
+    fn higher_and_slower(p: &Problem, plan: &[Knot]) -> Problem {
+        let mut x = plan[AHEAD].x;
+        x[crate::model::state::EZ] -= 2.0;
+        x[crate::model::state::EV] -= 1.0;
+        p.advance(AHEAD, &x).unwrap()
+    }
+
     /// Replanning's shift moves each knot whole (state, input, regulator
     /// gain, the last direction's linearisation and cost model) `shift`
     /// knots earlier and holds the last one.
@@ -1833,19 +1857,9 @@ mod tests {
     /// reaches the replan's optimum.
     #[test]
     fn a_repair_survives_a_bad_stored_cost_model() {
-        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-        let mut plan = vec![Knot::default(); p.knots()];
+        let (p, plan) = plan();
+        let p2 = higher_and_slower(&p, &plan);
         let mut log = vec![IterationRecord::default(); 4000];
-        let mut ws = Workspace::new(&mut plan, &mut log);
-        assert_eq!(
-            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
-            Status::Converged
-        );
-        let ahead = 10;
-        let mut x = plan[ahead].x;
-        x[crate::model::state::EZ] -= 2.0;
-        x[crate::model::state::EV] -= 1.0;
-        let p2 = p.advance(ahead, &x).unwrap();
         let warm = Settings {
             warm_start: true,
             ..Settings::default()
@@ -1854,7 +1868,7 @@ mod tests {
         for scale in [None, Some(-1e6), Some(1e6)] {
             let mut knots = plan.clone();
             let mut ws = Workspace::new(&mut knots, &mut log);
-            ws.shift(ahead);
+            ws.shift(AHEAD);
             if let Some(scale) = scale {
                 for kn in ws.knots_mut() {
                     kn.w_xx = JacX::identity() * scale;
@@ -1876,18 +1890,8 @@ mod tests {
     /// rolled out beyond it, and reports the warm start infeasible.
     #[test]
     fn a_repair_whose_tail_does_not_project_leaves_a_trajectory() {
-        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-        let mut plan = vec![Knot::default(); p.knots()];
-        let mut ws = Workspace::new(&mut plan, &mut []);
-        assert_eq!(
-            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
-            Status::Converged
-        );
-        let ahead = 10;
-        let mut x = plan[ahead].x;
-        x[crate::model::state::EZ] -= 2.0;
-        x[crate::model::state::EV] -= 1.0;
-        let p2 = p.advance(ahead, &x).unwrap();
+        let (p, plan) = plan();
+        let p2 = higher_and_slower(&p, &plan);
         let settings = Settings {
             warm_start: true,
             ..Settings::default()
@@ -1895,7 +1899,7 @@ mod tests {
         let mut knots = plan.clone();
         let mut log = vec![IterationRecord::default(); 100];
         let mut ws = Workspace::new(&mut knots, &mut log);
-        ws.shift(ahead);
+        ws.shift(AHEAD);
         let mut env = Silent;
         let mut solver = Pronto::new(&p2, &settings, &mut ws, &mut env, None);
         solver.set_desired();
@@ -1928,14 +1932,8 @@ mod tests {
     /// thread or two (where the pass may stop before the first is reached).
     #[test]
     fn non_finite_jacobians_fail_the_direction_at_the_first_bad_knot() {
-        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let (p, mut plan) = plan();
         let settings = Settings::default();
-        let mut plan = vec![Knot::default(); p.knots()];
-        let mut ws = Workspace::new(&mut plan, &mut []);
-        assert_eq!(
-            solve(&p, &settings, &mut ws, &mut Silent).status,
-            Status::Converged
-        );
         plan[400].x[crate::model::state::EV] = f64::NAN;
         plan[900].u[crate::model::input::LIFT] = f64::INFINITY;
         let sp = StageParams {
