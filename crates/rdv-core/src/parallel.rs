@@ -147,9 +147,9 @@ impl Pool {
     }
 }
 
-/// Knots per chunk of the pipelined sweep: a knot's work and its sweep step
-/// take about a microsecond each, a hand-over about as long; 16, 32 and 64
-/// measured alike (straight k_aggr 0.5, two threads, ten runs each).
+/// Knots per chunk of the pipelined sweep (a knot's work and its sweep step
+/// take about a microsecond each): 16, 32 and 64 measured alike (straight
+/// k_aggr 0.5, two threads, ten runs each).
 const SWEEP_CHUNK: usize = 32;
 
 impl Environment for Pool {
