@@ -940,10 +940,13 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
                 failure = Some(Direction::NotPositiveDefinite);
                 return jacobians;
             };
-            // closed-loop costate of the projection (SPEC 9, step 2)
-            // (A - B K)^T lambda + gx - K^T gu without forming A - B K
-            lambda =
-                a.transpose() * lambda + gx - kn.k_reg.transpose() * (b.transpose() * lambda + gu);
+            // closed-loop costate of the projection (SPEC 9, step 2), which
+            // only the RK4 Hessian term weights: (A - B K)^T lambda + gx -
+            // K^T gu without forming A - B K
+            if curvature == Curvature::Full {
+                lambda = a.transpose() * lambda + gx
+                    - kn.k_reg.transpose() * (b.transpose() * lambda + gu);
+            }
             if !(finite(&lambda) && finite(&pv) && finite(&pm)) {
                 failure = Some(Direction::Failed(k));
                 return jacobians;
