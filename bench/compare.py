@@ -9,9 +9,11 @@ resident memory, and the time ratios CasADi / rdv. rdv's times are the
 median of `--repeat` runs (5; fastest and slowest in brackets: this
 machine's speed wanders), which must all give the same solution to the
 last bit; IPOPT's are one run (a turn90 solve takes many minutes). rdv
-runs on one thread for the ratios (as IPOPT with MUMPS does) and again on
-two (`--threads 2`, its per-knot work on both cores; the same solution to
-the last bit, which the script checks). The two implementations agreeing
+runs on one thread for the ratios and again on two (`--threads 2`, its
+per-knot work on both cores; the same solution to the last bit, which the
+script checks), with the ratio against two threads too: IPOPT's process
+uses more than one core (its CPU time over its wall-clock time is
+printed; 1.7 for straight k_aggr 0.5 on an idle 2-core machine). The two implementations agreeing
 (cost within 1 %, rendezvous within 0.5 s) is also a correctness check of
 rdv; a row that does not is flagged.
 
@@ -66,16 +68,17 @@ def rdv_row(rdv, scenario, k, dt, tmp, threads=1, repeat=1):
 def casadi_row(python, scenario, k, dt):
     cmd = [python, ROOT / "bench/casadi_ref.py", SCENARIOS[scenario], "--kaggr", str(k),
            "--dt", str(dt)]
-    out, wall, rss = timed(cmd)
+    out, wall, rss, cpu = timed(cmd, cpu=True)
     s = json.loads(out.decode().strip().splitlines()[-1])
     worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
     return dict(solve=s["solve_time_s"], process=wall, iterations=s["iterations"], cost=s["cost"],
                 rendezvous=s["rendezvous_time_s"], worst=worst, rss=rss, status=s["status"],
-                knots=s["knots"])
+                knots=s["knots"], cores=cpu / wall)
 
 
-def timed(cmd):
-    """Runs `cmd` and returns (stdout, wall seconds, peak RSS MiB of that process)."""
+def timed(cmd, cpu=False):
+    """Runs `cmd` and returns (stdout, wall seconds, peak RSS MiB of that
+    process), and with `cpu` its user and system CPU seconds too."""
     t0 = time.perf_counter()
     proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     out = proc.stdout.read()
@@ -85,6 +88,8 @@ def timed(cmd):
     code = os.waitstatus_to_exitcode(status)
     if code not in (0, 3):  # rdv: 3 = solved, not converged
         sys.exit(f"{' '.join(map(str, cmd))} failed ({code}):\n{err.decode()}")
+    if cpu:
+        return out, wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
     return out, wall, usage.ru_maxrss / 1024.0
 
 
@@ -131,12 +136,14 @@ def main():
             scaling.append(dict(dt=dt, **r))
 
     print(f"rdv on 1 thread (the ratios) and on 2 (rdv solve 2t), median of {args.repeat} runs"
-          " [fastest, slowest]; IPOPT as CasADi runs it, one run")
+          " [fastest, slowest]; IPOPT as CasADi runs it, one run (IPOPT cores: its process's CPU time"
+          " over its wall-clock time)")
+    print()
     print("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv solve 2t [s] | rdv process [s] | rdv its | rdv cost"
           " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB] | IPOPT solve [s] | IPOPT process [s]"
           " | IPOPT its | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB]"
-          " | ratio solve | ratio process | cost diff | T_r diff [s] |")
-    print("|" + "---|" * 23)
+          " | IPOPT cores | ratio solve | ratio solve 2t | ratio process | cost diff | T_r diff [s] |")
+    print("|" + "---|" * 25)
     for row in results:
         r, c = row["rdv"], row["casadi"]
         r2 = row["rdv_threads2"]
@@ -144,19 +151,21 @@ def main():
                 f" | {spread(r2)} | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
                 f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
         if c is None:
-            line += " |" + " - |" * 11
+            line += " |" + " - |" * 13
         else:
             dc = (r["cost"] - c["cost"]) / c["cost"]
             dtr = (r["rendezvous"] - c["rendezvous"]) if c["rendezvous"] is not None else math.nan
             flag = "" if abs(dc) <= 0.01 and abs(dtr) <= 0.5 else " (disagree)"
             line += (f" | {c['solve']:.2f} | {c['process']:.2f} | {c['iterations']} | {c['cost']:.4f}"
-                     f" | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])} | {c['rss']:.1f}"
-                     f" | {c['solve'] / r['solve']:.0f}x | {c['process'] / r['process']:.0f}x"
+                     f" | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])} | {c['rss']:.1f} | {c['cores']:.1f}"
+                     f" | {c['solve'] / r['solve']:.0f}x | {c['solve'] / r2['solve']:.0f}x"
+                     f" | {c['process'] / r['process']:.0f}x"
                      f" | {100 * dc:+.3f} %{flag} | {dtr:+.3f} |")
         print(line)
 
     print()
     print("rdv scaling (straight, k_aggr 0.5): solve time against knots")
+    print()
     print("| dt | knots | iterations | solve [s] | per knot and iteration [us] | workspace [B/knot] | RSS [MiB] |")
     print("|---|---|---|---|---|---|---|")
     for s in scaling:
