@@ -528,8 +528,7 @@ impl Regulator {
     #[inline(always)]
     fn step(&self, a: &JacX, b: &JacU, pm: &mut JacX) -> Option<Gain> {
         let bt_p = b.transpose() * *pm;
-        let chol = (self.r + bt_p * b).cholesky()?;
-        let gain = chol.solve(&(bt_p * a));
+        let gain = (self.r + bt_p * b).cholesky()?.inverse() * (bt_p * a);
         let acl = a - b * gain;
         let next = self.q + a.transpose() * *pm * acl;
         *pm = 0.5 * (next + next.transpose());
@@ -556,9 +555,9 @@ fn riccati_step(
     let qxx = w.xx + a.transpose() * *pm * a;
     let qx = w.x + a.transpose() * *pv;
     let qu = w.u + b.transpose() * *pv;
-    let chol = quu.cholesky()?;
-    let k_lq = chol.solve(&qux);
-    let k_ff = chol.solve(&qu);
+    let inv = quu.cholesky()?.inverse();
+    let k_lq = inv * qux;
+    let k_ff = inv * qu;
     let p_next = qxx - qux.transpose() * k_lq;
     *pm = 0.5 * (p_next + p_next.transpose());
     *pv = qx - qux.transpose() * k_ff;
