@@ -5,7 +5,7 @@
 use crate::ad::{Kernel, Scalar};
 use crate::params::Uav;
 use crate::path::Path;
-use crate::wind::{air_data, air_data_trig, AirData, Wind};
+use crate::wind::{air_data, airspeed_and_crab_cos, AirData, Wind};
 
 /// Number of states `n` (SPEC 4).
 pub const NX: usize = 9;
@@ -109,14 +109,15 @@ impl Kernel<6, 5> for PointMass<'_> {
     fn eval<S: Scalar>(&self, [v, gamma, chi, phi, thrust, cl]: [S; 6]) -> [S; 5] {
         let uav = self.uav;
         let (sin_gamma, cos_gamma) = gamma.sin_cos();
-        let air = air_data_trig(v, chi, chi.sin_cos(), (sin_gamma, cos_gamma), self.wind);
-        let (lift, drag) = lift_drag(uav, air.airspeed, cl);
+        let (airspeed, crab_cos) =
+            airspeed_and_crab_cos(v, chi.sin_cos(), (sin_gamma, cos_gamma), self.wind);
+        let (lift, drag) = lift_drag(uav, airspeed, cl);
         let g = uav.gravity;
         let m = uav.mass;
         let (sin_phi, cos_phi) = phi.sin_cos();
         let dv = (thrust - drag) / m - sin_gamma * g;
         let dgamma = (lift * cos_phi / m - cos_gamma * g) / v;
-        let dchi = lift * sin_phi * air.crab_cos / (v * cos_gamma * m);
+        let dchi = lift * sin_phi * crab_cos / (v * cos_gamma * m);
         [dv, dgamma, dchi, sin_gamma, cos_gamma]
     }
 }

@@ -64,24 +64,53 @@ pub fn air_data<S: Scalar>(v: S, chi: S, gamma: S, w: &Wind) -> AirData<S> {
 pub fn air_data_trig<S: Scalar>(
     v: S,
     chi: S,
-    (sin_chi, cos_chi): (S, S),
-    (sin_gamma, cos_gamma): (S, S),
+    trig_chi: (S, S),
+    trig_gamma: (S, S),
     w: &Wind,
 ) -> AirData<S> {
-    let along = cos_chi * cos_gamma * w.north + sin_chi * cos_gamma * w.east - sin_gamma * w.down;
-    let airspeed = (v.sq() - v * along * 2.0 + w.speed_squared()).sqrt();
-    let sin_flight_path = (v * sin_gamma + w.down) / airspeed;
-    // cos(asin q) = sqrt(1 - q^2): the air-mass flight path is within +-90 degrees
-    let cos_flight_path = (-sin_flight_path.sq() + 1.0).sqrt();
-    let sin_crab = (sin_chi * -w.north + cos_chi * w.east) / (airspeed * cos_flight_path);
+    let (airspeed, sin_flight_path, sin_crab) = triangle_sines(v, trig_chi, trig_gamma, w);
     let crab = sin_crab.asin();
     AirData {
         airspeed,
         flight_path: sin_flight_path.asin(),
         heading: chi - crab,
         crab,
-        crab_cos: (-sin_crab.sq() + 1.0).sqrt(),
+        crab_cos: cos_of_sine(sin_crab),
     }
+}
+
+/// The airspeed \[m/s\] and the crab angle's cosine \[-\] of [`air_data_trig`]
+/// alone, without the angles' arcsines (the point-mass rates need no more).
+pub fn airspeed_and_crab_cos<S: Scalar>(
+    v: S,
+    trig_chi: (S, S),
+    trig_gamma: (S, S),
+    w: &Wind,
+) -> (S, S) {
+    let (airspeed, _, sin_crab) = triangle_sines(v, trig_chi, trig_gamma, w);
+    (airspeed, cos_of_sine(sin_crab))
+}
+
+/// The wind triangle's airspeed and the sines of the air-mass flight path
+/// and crab angles.
+fn triangle_sines<S: Scalar>(
+    v: S,
+    (sin_chi, cos_chi): (S, S),
+    (sin_gamma, cos_gamma): (S, S),
+    w: &Wind,
+) -> (S, S, S) {
+    let along = cos_chi * cos_gamma * w.north + sin_chi * cos_gamma * w.east - sin_gamma * w.down;
+    let airspeed = (v.sq() - v * along * 2.0 + w.speed_squared()).sqrt();
+    let sin_flight_path = (v * sin_gamma + w.down) / airspeed;
+    let sin_crab =
+        (sin_chi * -w.north + cos_chi * w.east) / (airspeed * cos_of_sine(sin_flight_path));
+    (airspeed, sin_flight_path, sin_crab)
+}
+
+/// `cos(asin q) = sqrt(1 - q^2)`: the air-mass flight path and the crab
+/// angle are within +-90 degrees.
+fn cos_of_sine<S: Scalar>(q: S) -> S {
+    (-q.sq() + 1.0).sqrt()
 }
 
 /// The wind triangle as a [`Kernel`] of `(v, chi, gamma)`: airspeed,
@@ -105,4 +134,32 @@ pub fn ground_velocity(airspeed: f64, heading: f64, flight_path: f64, w: &Wind) 
         airspeed * libm::sin(heading) * cg + w.east,
         -airspeed * libm::sin(flight_path) + w.down,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The point-mass rates' shortcut gives the wind triangle's airspeed and
+    /// crab cosine to the bit (the cosine of the crab angle itself to
+    /// round-off), over courses all round and climbs and dives.
+    #[test]
+    fn airspeed_and_crab_cos_are_the_triangles() {
+        let w = Wind {
+            north: -4.33,
+            east: 2.5,
+            down: 0.7,
+        };
+        for i in 0..36 {
+            for gamma in [-0.3, 0.0, 0.2] {
+                let (v, chi) = (18.0, f64::from(i) * 0.1745);
+                let trig = (libm::sin(chi), libm::cos(chi));
+                let trig_g = (libm::sin(gamma), libm::cos(gamma));
+                let air = air_data_trig(v, chi, trig, trig_g, &w);
+                let (airspeed, crab_cos) = airspeed_and_crab_cos(v, trig, trig_g, &w);
+                assert_eq!((airspeed, crab_cos), (air.airspeed, air.crab_cos));
+                assert!((crab_cos - libm::cos(air.crab)).abs() < 1e-14);
+            }
+        }
+    }
 }
