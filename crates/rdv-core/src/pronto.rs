@@ -504,12 +504,13 @@ struct Quadratic {
     u: Input,
 }
 
-/// The projection regulator's weights (SPEC 9, step 1): `Q_r dt`, `R_r dt`
-/// and the terminal `P_r`.
+/// The projection regulator's backward Riccati recursion (SPEC 9, step 1):
+/// its weights `Q_r dt`, `R_r dt` and the cost-to-go `pm` of the knot after
+/// the one it steps through next (the terminal `P_r` at first).
 struct Regulator {
     q: JacX,
     r: SMatrix<f64, NU, NU>,
-    terminal: JacX,
+    pm: JacX,
 }
 
 impl Regulator {
@@ -518,21 +519,29 @@ impl Regulator {
         Self {
             q: JacX::from_diagonal(&SVector::from(w.q_reg.map(|v| v * p.dt))),
             r: SMatrix::from_diagonal(&SVector::from(w.r_reg.map(|v| v * p.dt))),
-            terminal: JacX::from_diagonal(&SVector::from(w.p_reg)),
+            pm: JacX::from_diagonal(&SVector::from(w.p_reg)),
         }
     }
 
-    /// One backward step of the regulator's discrete Riccati recursion
-    /// through dynamics `(a, b)`: the next knot's cost-to-go `pm` becomes
-    /// this knot's; returns the gain, or `None` if the step fails.
+    /// One backward step through knot `kn`'s dynamics: its gain into
+    /// `kn.k_reg`, and its cost-to-go for the next step; `false` (the gain
+    /// left as it was) if the step fails.
     #[inline(always)]
-    fn step(&self, a: &JacX, b: &JacU, pm: &mut JacX) -> Option<Gain> {
-        let bt_p = b.transpose() * *pm;
-        let gain = (self.r + bt_p * b).cholesky()?.inverse() * (bt_p * a);
+    fn step(&mut self, kn: &mut Knot) -> bool {
+        let (a, b) = (&kn.a, &kn.b);
+        let bt_p = b.transpose() * self.pm;
+        let Some(chol) = (self.r + bt_p * b).cholesky() else {
+            return false;
+        };
+        let gain = chol.inverse() * (bt_p * a);
         let acl = a - b * gain;
-        let next = self.q + a.transpose() * *pm * acl;
-        *pm = 0.5 * (next + next.transpose());
-        finite(pm).then_some(gain)
+        let next = self.q + a.transpose() * self.pm * acl;
+        self.pm = 0.5 * (next + next.transpose());
+        if !finite(&self.pm) {
+            return false;
+        }
+        kn.k_reg = gain;
+        true
     }
 }
 
@@ -772,8 +781,7 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
     fn linearise(&mut self) -> Result<(), usize> {
         let (p, n) = (self.p, self.n);
         let bad_jacobian = AtomicBool::new(false);
-        let reg = Regulator::new(p);
-        let mut pm = reg.terminal;
+        let mut reg = Regulator::new(p);
         let mut failed = None;
         let mut swept = n + 1;
         let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
@@ -789,16 +797,11 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
                 if k >= n {
                     return true;
                 }
-                match reg.step(&kn.a, &kn.b, &mut pm) {
-                    Some(gain) if !bad_jacobian.load(Ordering::Relaxed) => {
-                        kn.k_reg = gain;
-                        true
-                    }
-                    _ => {
-                        failed = Some(k);
-                        false
-                    }
+                if bad_jacobian.load(Ordering::Relaxed) || !reg.step(kn) {
+                    failed = Some(k);
+                    return false;
                 }
+                true
             },
         );
         if bad_jacobian.load(Ordering::Relaxed) {
@@ -886,8 +889,7 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             kn.w_ux = h.fixed_view::<NU, NX>(NX, 0).into_owned();
             kn.w_uu = h.fixed_view::<NU, NU>(NX, NX).into_owned();
         };
-        let reg = Regulator::new(p);
-        let mut pm_reg = reg.terminal;
+        let mut reg = Regulator::new(p);
         let mut pm = JacX::zeros();
         let mut pv = State::zeros();
         let mut lambda = State::zeros();
@@ -906,14 +908,11 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             if bad_jacobian.load(Ordering::Relaxed) {
                 return false;
             }
-            let (a, b) = (kn.a, kn.b);
-            if regulate {
-                let Some(gain) = reg.step(&a, &b, &mut pm_reg) else {
-                    failure = Some(Direction::Linearisation(k));
-                    return false;
-                };
-                kn.k_reg = gain;
+            if regulate && !reg.step(kn) {
+                failure = Some(Direction::Linearisation(k));
+                return false;
             }
+            let (a, b) = (kn.a, kn.b);
             if failure.is_some() {
                 // the linearisation and regulator are still completed, for
                 // the first-order direction that follows a failed one
@@ -974,9 +973,6 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             Some(f) => return f,
             None if swept != 0 => return Direction::Failed(swept),
             None => {}
-        }
-        if self.knots.len() <= n {
-            return Direction::Failed(n);
         }
         let mut z = State::zeros();
         let mut dh = 0.0;

@@ -719,7 +719,7 @@ fn an_environment_that_ends_the_sweep_early_is_a_numerical_failure() {
     let mut knots = vec![Knot::default(); p.knots()];
     let mut ws = Workspace::new(&mut knots, &mut []);
     let out = solve(&p, &Settings::default(), &mut ws, &mut ShortSweep);
-    // the last ten knots swept: the direction stops at the eleventh from the end
+    // ten knots swept from the end: the direction fails at the last of them
     let knot = p.knots() - 10;
     assert_eq!(
         out.status,
