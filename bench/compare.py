@@ -13,9 +13,9 @@ runs on one thread for the ratios and again on two (`--threads 2`, its
 per-knot work on both cores; the same solution to the last bit, which the
 script checks), with the ratio against two threads too: IPOPT's process
 uses more than one core (its CPU time over its wall-clock time is
-printed; 1.7 for straight k_aggr 0.5 on an idle 2-core machine). The two implementations agreeing
-(cost within 1 %, rendezvous within 0.5 s) is also a correctness check of
-rdv; a row that does not is flagged.
+printed; 1.7 for straight k_aggr 0.5 on an idle 2-core machine). The two
+implementations agreeing (cost within 1 %, rendezvous within 0.5 s) is
+also a correctness check of rdv; a row that does not is flagged.
 
 Then the scaling of rdv's solve time with the number of knots (dt 0.2, 0.1,
 0.05, 0.025 on the straight scenario, k_aggr 0.5) with the fitted exponent.
@@ -51,7 +51,7 @@ def rdv_row(rdv, scenario, k, dt, tmp, threads=1, repeat=1):
            "--threads", str(threads), "--quiet", "--out", tmp / "log.mcap", "--summary-json", summary]
     runs = []
     for _ in range(repeat):
-        _, wall, rss = timed(cmd)
+        _, wall, rss, _ = timed(cmd)
         runs.append((json.loads(summary.read_text()), wall, rss))
     s = runs[0][0]
     for other, _, _ in runs[1:]:
@@ -68,7 +68,7 @@ def rdv_row(rdv, scenario, k, dt, tmp, threads=1, repeat=1):
 def casadi_row(python, scenario, k, dt):
     cmd = [python, ROOT / "bench/casadi_ref.py", SCENARIOS[scenario], "--kaggr", str(k),
            "--dt", str(dt)]
-    out, wall, rss, cpu = timed(cmd, cpu=True)
+    out, wall, rss, cpu = timed(cmd)
     s = json.loads(out.decode().strip().splitlines()[-1])
     worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
     return dict(solve=s["solve_time_s"], process=wall, iterations=s["iterations"], cost=s["cost"],
@@ -76,9 +76,9 @@ def casadi_row(python, scenario, k, dt):
                 knots=s["knots"], cores=cpu / wall)
 
 
-def timed(cmd, cpu=False):
-    """Runs `cmd` and returns (stdout, wall seconds, peak RSS MiB of that
-    process), and with `cpu` its user and system CPU seconds too."""
+def timed(cmd):
+    """Runs `cmd` and returns (stdout, wall seconds, peak RSS MiB, user and
+    system CPU seconds) of that process."""
     t0 = time.perf_counter()
     proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     out = proc.stdout.read()
@@ -88,9 +88,7 @@ def timed(cmd, cpu=False):
     code = os.waitstatus_to_exitcode(status)
     if code not in (0, 3):  # rdv: 3 = solved, not converged
         sys.exit(f"{' '.join(map(str, cmd))} failed ({code}):\n{err.decode()}")
-    if cpu:
-        return out, wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
-    return out, wall, usage.ru_maxrss / 1024.0
+    return out, wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
 def spread(r):
