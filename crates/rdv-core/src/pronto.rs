@@ -294,9 +294,10 @@ pub struct Knot {
     w_xx: JacX,
     w_ux: Gain,
     w_uu: SMatrix<f64, NU, NU>,
-    /// Tracking cost and barrier terms of the last evaluated trajectory.
+    /// Tracking cost of the current and of the trial trajectory (as the
+    /// last evaluation found them).
     cost: f64,
-    barrier: f64,
+    cost_trial: f64,
     z: State,
     v: Input,
     xt: State,
@@ -327,7 +328,7 @@ impl Default for Knot {
             w_ux: Gain::zeros(),
             w_uu: SMatrix::zeros(),
             cost: 0.0,
-            barrier: 0.0,
+            cost_trial: 0.0,
             z: State::zeros(),
             v: Input::zeros(),
             xt: State::zeros(),
@@ -634,6 +635,55 @@ fn finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
     m.as_slice().iter().all(|e| e.is_finite())
 }
 
+/// How a knot stores a margin that does not apply to it (it changes
+/// neither the worst violation nor the smallest margin).
+const NOT_APPLICABLE: f64 = f64::INFINITY;
+
+/// The sums over the knots that make a [`Value`].
+struct Totals {
+    cost: f64,
+    barrier: f64,
+    worst: f64,
+    least: f64,
+}
+
+impl Default for Totals {
+    fn default() -> Self {
+        Self {
+            cost: 0.0,
+            barrier: 0.0,
+            worst: f64::NEG_INFINITY,
+            least: f64::INFINITY,
+        }
+    }
+}
+
+impl Totals {
+    /// Adds a knot's tracking cost, barrier and stored margins (elastic
+    /// where `mask` has the constraint's bit).
+    fn add(&mut self, cost: f64, barrier: f64, margins: &[f64; NC], mask: u32) {
+        self.cost += cost;
+        self.barrier += barrier;
+        for (j, z) in margins.iter().enumerate() {
+            self.worst = self.worst.max(-z);
+            if mask & (1 << j) == 0 {
+                self.least = self.least.min(*z);
+            }
+        }
+    }
+
+    /// The totals as the value of a stage with parameters `sp`.
+    fn value(&self, sp: &StageParams) -> Value {
+        Value {
+            cost: self.cost,
+            barrier: self.barrier,
+            merit: sp.tracking_scale * self.cost + self.barrier,
+            worst_violation: self.worst,
+            smallest_margin: self.least,
+        }
+    }
+}
+
 /// Objective and merit of a continuation stage.
 #[derive(Clone, Copy)]
 struct Value {
@@ -725,7 +775,6 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
     /// trajectory, whose margins it keeps in the knots (for the multipliers).
     fn evaluate(&mut self, sp: &StageParams, trial: bool) -> Value {
         let (p, n, kappa) = (self.p, self.n, self.s.kappa);
-        let sp = *sp;
         let window_end = self.window_end;
         // on the calling thread, summed as it goes: a knot's evaluation is
         // a fraction of a microsecond, less than a worker's wake-up and the
@@ -733,44 +782,46 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
         // caches (measured, straight k_aggr 0.5, two threads: the parallel
         // pass 7.2 to 7.7 ms a solve and the sums 2.4 to 3.1 ms, against 4.9
         // to 5.3 and 1.3 ms on one)
-        let (mut cost, mut bar) = (0.0, 0.0);
-        let (mut worst, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
+        let mut totals = Totals::default();
         for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
             let (x, u) = if trial { (kn.xt, kn.ut) } else { (kn.x, kn.u) };
             let kind = knot_kind(k, n);
             let xa: [f64; NX] = x.into();
             let ua: [f64; NU] = u.into();
-            kn.cost = match window_end.filter(|_| kind == KnotKind::Terminal) {
+            let cost = match window_end.filter(|_| kind == KnotKind::Terminal) {
                 Some(v) => v.value(&x),
                 None => p.tracking(kind, &xa, &ua, &kn.xd, &kn.ud),
             };
             let m = p.margins(kind, &xa, &ua, kappa, &kn.rel.shift);
-            kn.barrier = p.barrier_of(&m, &sp, &kn.rel);
-            let store = if trial {
-                &mut kn.margins_trial
+            let barrier = p.barrier_of(&m, sp, &kn.rel);
+            let (cost_slot, store) = if trial {
+                (&mut kn.cost_trial, &mut kn.margins_trial)
             } else {
-                &mut kn.margins
+                (&mut kn.cost, &mut kn.margins)
             };
+            *cost_slot = cost;
             for (z, slot) in m.iter().zip(store.iter_mut()) {
-                *slot = z.unwrap_or(f64::INFINITY);
+                *slot = z.unwrap_or(NOT_APPLICABLE);
             }
-            cost += kn.cost;
-            bar += kn.barrier;
-            // margins that do not apply are stored as +inf: they change neither
-            for (j, z) in store.iter().enumerate() {
-                worst = worst.max(-z);
-                if kn.rel.mask & (1 << j) == 0 {
-                    least = least.min(*z);
-                }
-            }
+            totals.add(cost, barrier, store, kn.rel.mask);
         }
-        Value {
-            cost,
-            barrier: bar,
-            merit: sp.tracking_scale * cost + bar,
-            worst_violation: worst,
-            smallest_margin: least,
+        totals.value(sp)
+    }
+
+    /// [`Self::evaluate`] of the current trajectory from the margins and
+    /// costs its last evaluation kept, for stage parameters or elastic
+    /// marks that changed since (the margins depend on neither, only on the
+    /// trajectory and the bounds' shifts): the same
+    /// value to the bit, without the constraints and the tracking cost.
+    fn revalue(&self, sp: &StageParams) -> Value {
+        let (p, n) = (self.p, self.n);
+        let mut totals = Totals::default();
+        for kn in self.knots.iter().take(n + 1) {
+            let m = kn.margins.map(|z| (z != NOT_APPLICABLE).then_some(z));
+            let barrier = p.barrier_of(&m, sp, &kn.rel);
+            totals.add(kn.cost, barrier, &kn.margins, kn.rel.mask);
         }
+        totals.value(sp)
     }
 
     /// Linearises the dynamics along the current trajectory and computes the
@@ -1101,6 +1152,7 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
         for kn in self.knots.iter_mut().take(self.n + 1) {
             kn.x = kn.xt;
             kn.u = kn.ut;
+            kn.cost = kn.cost_trial;
             kn.margins = kn.margins_trial;
         }
     }
@@ -1157,8 +1209,10 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             ..*sp
         };
         self.mark_violations();
+        let value = self.evaluate(&fp, false);
         let r = self.continuation(
             &mut fp,
+            value,
             s.feasibility_eps_final.max(s.eps_final),
             (s.feasibility_tolerance, s.feasibility_tolerance),
             true,
@@ -1312,17 +1366,18 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
 
     /// One barrier continuation (SPEC 9, step 6): Newton iterations per
     /// stage, `eps` and `delta` shrinking from `sp` down to `eps_final`, then
-    /// `delta` refined until it is below every margin. With `mark`, the
-    /// state constraints still violated after a stage turn elastic.
+    /// `delta` refined until it is below every margin, from the current
+    /// trajectory, whose value under `sp` is `value`. With `mark`, the state
+    /// constraints still violated after a stage turn elastic.
     fn continuation(
         &mut self,
         sp: &mut StageParams,
+        mut value: Value,
         eps_final: f64,
         (stage_tolerance, last_tolerance): (f64, f64),
         mark: bool,
     ) -> Result<Value, Status> {
         let s = self.s;
-        let mut value = self.evaluate(sp, false);
         if !value.merit.is_finite() {
             return Err(Status::NumericalFailure {
                 phase: Phase::Initial,
@@ -1493,7 +1548,7 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             if mark {
                 self.mark_violations();
             }
-            value = self.evaluate(sp, false);
+            value = self.revalue(sp);
         }
     }
 }
@@ -1670,6 +1725,9 @@ pub fn solve(
     };
     let mut result = Ok(());
     let forced = forced_violation(problem, s.kappa);
+    // the knots hold the margins and costs of the trajectory the
+    // continuation starts from
+    let mut evaluated = false;
     if warm && !forced {
         // A feasible warm start is near the solution of this problem: resume
         // at the last barrier stage, with delta inside the smallest margin so
@@ -1691,6 +1749,7 @@ pub fn solve(
             out.feasibility_iterations = solver.iteration;
         }
         if margin > 0.0 && result.is_ok() {
+            evaluated = true;
             sp.eps = s.eps_final;
             sp.delta = (0.5 * margin).min(s.delta_initial);
             // the knots' gains projected the warm start (after a repair: the
@@ -1743,7 +1802,12 @@ pub fn solve(
     if result.is_ok() {
         solver.phase = 2;
         let tolerances = (s.stage_tolerance, s.tolerance);
-        match solver.continuation(&mut sp, s.eps_final, tolerances, false) {
+        let value = if evaluated {
+            solver.revalue(&sp)
+        } else {
+            solver.evaluate(&sp, false)
+        };
+        match solver.continuation(&mut sp, value, s.eps_final, tolerances, false) {
             Ok(v) => finished = Some(v),
             Err(st) => result = Err(st),
         }
@@ -1923,6 +1987,62 @@ mod tests {
         assert!(gap < 1e-9, "gap {gap:e}");
         let u0 = initial_inputs(&p2.model, &p2.uav0);
         assert!(knots[window..n].iter().all(|kn| kn.u == u0));
+    }
+
+    /// The value a stage change computes from the kept margins and costs is
+    /// the full evaluation's to the bit, after the stage parameters and the
+    /// elastic marks changed and a trial (a rejected step's) was evaluated
+    /// in between.
+    #[test]
+    fn revalue_from_the_kept_margins_is_the_evaluation() {
+        let (p, plan) = plan();
+        let p2 = higher_and_slower(&p, &plan);
+        let settings = Settings {
+            warm_start: true,
+            ..Settings::default()
+        };
+        let mut knots = plan.clone();
+        let mut ws = Workspace::new(&mut knots, &mut []);
+        ws.shift(AHEAD);
+        let mut env = Silent;
+        let mut solver = Pronto::new(&p2, &settings, &mut ws, &mut env, None);
+        solver.set_desired();
+        assert!(solver.project_stored());
+        solver.accept();
+        let sp = StageParams {
+            eps: 1e-2,
+            delta: 1e-3,
+            kappa: settings.kappa,
+            rho: settings.violation_weight,
+            tracking_scale: 1e-3,
+        };
+        let before = solver.evaluate(&sp, false);
+        // this warm start violates constraints near its start
+        assert!(before.smallest_margin < 0.0);
+        assert!(solver.project(0.5));
+        let trial = solver.evaluate(&sp, true);
+        assert_ne!(trial.cost, before.cost);
+        solver.mark_violations();
+        assert!(solver.knots.iter().any(|kn| kn.rel.mask != 0));
+        let next = StageParams {
+            eps: 1e-4,
+            delta: 4e-7,
+            tracking_scale: 1.0,
+            ..sp
+        };
+        let kept = solver.revalue(&next);
+        let full = solver.evaluate(&next, false);
+        assert_ne!(kept.merit, before.merit);
+        assert_ne!(kept.smallest_margin, before.smallest_margin);
+        for (a, b) in [
+            (kept.cost, full.cost),
+            (kept.barrier, full.barrier),
+            (kept.merit, full.merit),
+            (kept.worst_violation, full.worst_violation),
+            (kept.smallest_margin, full.smallest_margin),
+        ] {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
     }
 
     /// A direction along a trajectory whose Jacobians are not finite at two
