@@ -1946,47 +1946,55 @@ mod tests {
         }
     }
 
-    /// A repair whose stored tail no longer projects from the repaired
-    /// window's end (here: its gains blow the projection up) leaves a
-    /// trajectory all the same, the window's with SPEC 8's initial inputs
-    /// rolled out beyond it, and reports the warm start infeasible.
-    #[test]
-    fn a_repair_whose_tail_does_not_project_leaves_a_trajectory() {
-        let (p, plan) = plan();
-        let p2 = higher_and_slower(&p, &plan);
+    /// Runs `f` on a solver holding the [`higher_and_slower`] replan's warm
+    /// start: the shifted plan projected from the new initial state and
+    /// made the current trajectory, as [`solve`] starts one.
+    fn with_projected_warm_start(f: impl FnOnce(&mut Pronto<'_, '_, '_>, &Problem)) {
+        let (p, mut knots) = plan();
+        let p2 = higher_and_slower(&p, &knots);
         let settings = Settings {
             warm_start: true,
             ..Settings::default()
         };
-        let mut knots = plan.clone();
-        let mut log = vec![IterationRecord::default(); 100];
-        let mut ws = Workspace::new(&mut knots, &mut log);
+        let mut ws = Workspace::new(&mut knots, &mut []);
         ws.shift(AHEAD);
         let mut env = Silent;
         let mut solver = Pronto::new(&p2, &settings, &mut ws, &mut env, None);
         solver.set_desired();
         assert!(solver.project_stored());
         solver.accept();
-        let sp = StageParams {
-            eps: settings.eps_initial,
-            delta: settings.delta_initial,
-            kappa: settings.kappa,
-            rho: settings.violation_weight,
-            tracking_scale: 1.0,
-        };
-        assert!(solver.evaluate(&sp, false).smallest_margin < 0.0);
-        let window = solver.repair_window().unwrap();
-        let n = solver.n;
-        for kn in &mut solver.knots[window + 1..n] {
-            kn.k_reg = Gain::repeat(1e300);
-        }
-        assert_eq!(solver.repair(window, &sp), Ok(f64::NEG_INFINITY));
-        let knots = &solver.knots[..=n];
-        assert_eq!(knots[0].x, p2.x0);
-        let gap = crate::solution::dynamics_gap(&p2, knots);
-        assert!(gap < 1e-9, "gap {gap:e}");
-        let u0 = initial_inputs(&p2.model, &p2.uav0);
-        assert!(knots[window..n].iter().all(|kn| kn.u == u0));
+        f(&mut solver, &p2);
+    }
+
+    /// A repair whose stored tail no longer projects from the repaired
+    /// window's end (here: its gains blow the projection up) leaves a
+    /// trajectory all the same, the window's with SPEC 8's initial inputs
+    /// rolled out beyond it, and reports the warm start infeasible.
+    #[test]
+    fn a_repair_whose_tail_does_not_project_leaves_a_trajectory() {
+        with_projected_warm_start(|solver, p2| {
+            let s = solver.s;
+            let sp = StageParams {
+                eps: s.eps_initial,
+                delta: s.delta_initial,
+                kappa: s.kappa,
+                rho: s.violation_weight,
+                tracking_scale: 1.0,
+            };
+            assert!(solver.evaluate(&sp, false).smallest_margin < 0.0);
+            let window = solver.repair_window().unwrap();
+            let n = solver.n;
+            for kn in &mut solver.knots[window + 1..n] {
+                kn.k_reg = Gain::repeat(1e300);
+            }
+            assert_eq!(solver.repair(window, &sp), Ok(f64::NEG_INFINITY));
+            let knots = &solver.knots[..=n];
+            assert_eq!(knots[0].x, p2.x0);
+            let gap = crate::solution::dynamics_gap(p2, knots);
+            assert!(gap < 1e-9, "gap {gap:e}");
+            let u0 = initial_inputs(&p2.model, &p2.uav0);
+            assert!(knots[window..n].iter().all(|kn| kn.u == u0));
+        });
     }
 
     /// The value a stage change computes from the kept margins and costs is
@@ -1995,54 +2003,42 @@ mod tests {
     /// in between.
     #[test]
     fn revalue_from_the_kept_margins_is_the_evaluation() {
-        let (p, plan) = plan();
-        let p2 = higher_and_slower(&p, &plan);
-        let settings = Settings {
-            warm_start: true,
-            ..Settings::default()
-        };
-        let mut knots = plan.clone();
-        let mut ws = Workspace::new(&mut knots, &mut []);
-        ws.shift(AHEAD);
-        let mut env = Silent;
-        let mut solver = Pronto::new(&p2, &settings, &mut ws, &mut env, None);
-        solver.set_desired();
-        assert!(solver.project_stored());
-        solver.accept();
-        let sp = StageParams {
-            eps: 1e-2,
-            delta: 1e-3,
-            kappa: settings.kappa,
-            rho: settings.violation_weight,
-            tracking_scale: 1e-3,
-        };
-        let before = solver.evaluate(&sp, false);
-        // this warm start violates constraints near its start
-        assert!(before.smallest_margin < 0.0);
-        assert!(solver.project(0.5));
-        let trial = solver.evaluate(&sp, true);
-        assert_ne!(trial.cost, before.cost);
-        solver.mark_violations();
-        assert!(solver.knots.iter().any(|kn| kn.rel.mask != 0));
-        let next = StageParams {
-            eps: 1e-4,
-            delta: 4e-7,
-            tracking_scale: 1.0,
-            ..sp
-        };
-        let kept = solver.revalue(&next);
-        let full = solver.evaluate(&next, false);
-        assert_ne!(kept.merit, before.merit);
-        assert_ne!(kept.smallest_margin, before.smallest_margin);
-        for (a, b) in [
-            (kept.cost, full.cost),
-            (kept.barrier, full.barrier),
-            (kept.merit, full.merit),
-            (kept.worst_violation, full.worst_violation),
-            (kept.smallest_margin, full.smallest_margin),
-        ] {
-            assert_eq!(a.to_bits(), b.to_bits());
-        }
+        with_projected_warm_start(|solver, _| {
+            let sp = StageParams {
+                eps: 1e-2,
+                delta: 1e-3,
+                kappa: solver.s.kappa,
+                rho: solver.s.violation_weight,
+                tracking_scale: 1e-3,
+            };
+            let before = solver.evaluate(&sp, false);
+            // this warm start violates constraints near its start
+            assert!(before.smallest_margin < 0.0);
+            assert!(solver.project(0.5));
+            let trial = solver.evaluate(&sp, true);
+            assert_ne!(trial.cost, before.cost);
+            solver.mark_violations();
+            assert!(solver.knots.iter().any(|kn| kn.rel.mask != 0));
+            let next = StageParams {
+                eps: 1e-4,
+                delta: 4e-7,
+                tracking_scale: 1.0,
+                ..sp
+            };
+            let kept = solver.revalue(&next);
+            let full = solver.evaluate(&next, false);
+            assert_ne!(kept.merit, before.merit);
+            assert_ne!(kept.smallest_margin, before.smallest_margin);
+            for (a, b) in [
+                (kept.cost, full.cost),
+                (kept.barrier, full.barrier),
+                (kept.merit, full.merit),
+                (kept.worst_violation, full.worst_violation),
+                (kept.smallest_margin, full.smallest_margin),
+            ] {
+                assert_eq!(a.to_bits(), b.to_bits());
+            }
+        });
     }
 
     /// A direction along a trajectory whose Jacobians are not finite at two
