@@ -8,6 +8,13 @@
 //! iteration count and where one solve's time goes. Each solve runs on the
 //! calling thread, and again (`_threads2`) with the per-knot work on a pool
 //! of two worker threads (feature `parallel`).
+//!
+//! `iteration`: one PRONTO iteration, a last-stage Gauss-Newton iteration
+//! with a full step (one search direction: Jacobians, cost derivatives, the
+//! regulator's and the direction's sweeps, the forward pass; one projection
+//! and evaluation), timed inside real solves of straight `k_aggr = 0.5`
+//! from the iteration records' clock: the mean over the solve's qualifying
+//! iterations, each preceded by one in the same stage.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -18,7 +25,7 @@ use rdv_core::pronto::{
     solve, Environment, IterationRecord, Knot, KnotSweep, KnotWork, Settings, Workspace,
 };
 use rdv_core::scenario::Scenario;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 struct Clock<'a>(Instant, &'a Pool);
 impl Environment for Clock<'_> {
@@ -92,6 +99,34 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
+    // one PRONTO iteration, as the solver's own clock sees it in a solve
+    let mut g = c.benchmark_group("iteration");
+    g.sample_size(10);
+    // criterion sizes its runs by the time reported, a fraction of each solve's
+    g.warm_up_time(Duration::from_millis(200));
+    g.measurement_time(Duration::from_secs(1));
+    for dt in [0.1, 0.05] {
+        let mut sc = Scenario::straight();
+        sc.dt = dt;
+        let p = Problem::new(&sc, 0.5).unwrap();
+        let mut knots = vec![Knot::default(); p.knots()];
+        for (suffix, pool) in [("", &one), ("_threads2", &two)] {
+            g.bench_function(format!("straight_k0.5_dt{dt}{suffix}"), |b| {
+                b.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iters {
+                        let mut ws = Workspace::new(&mut knots, &mut log);
+                        solve(&p, &settings, &mut ws, &mut Clock(Instant::now(), pool));
+                        let t = last_stage_iteration(ws.log(), settings.eps_final);
+                        total += Duration::from_secs_f64(t);
+                    }
+                    total
+                })
+            });
+        }
+    }
+    g.finish();
+
     // replanning: the cold solve of the advanced problem against a warm
     // start from the shifted plan, after a small disturbance (the shifted
     // plan stays feasible), a large one (repaired on a window) and a wind
@@ -141,6 +176,25 @@ fn bench(c: &mut Criterion) {
         });
         g.finish();
     }
+}
+
+/// Mean time \[s\] of the logged last-stage Gauss-Newton iterations with a
+/// full step that follow one of the same stage (so that the time between
+/// their records is theirs alone); panics if the solve had none.
+fn last_stage_iteration(log: &[IterationRecord], eps_final: f64) -> f64 {
+    let times: Vec<f64> = log
+        .windows(2)
+        .filter(|w| {
+            let (a, b) = (&w[0], &w[1]);
+            a.stage == b.stage
+                && b.eps <= eps_final * (1.0 + 1e-12)
+                && b.step == 1.0
+                && b.first_order
+        })
+        .map(|w| w[1].elapsed - w[0].elapsed)
+        .collect();
+    assert!(!times.is_empty(), "no last-stage full-step iteration");
+    times.iter().sum::<f64>() / times.len() as f64
 }
 
 criterion_group!(benches, bench);
