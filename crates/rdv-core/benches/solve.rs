@@ -11,10 +11,11 @@
 //!
 //! `iteration`: one PRONTO iteration, a last-stage Gauss-Newton iteration
 //! with a full step (one search direction: Jacobians, cost derivatives, the
-//! regulator's and the direction's sweeps, the forward pass; one projection
-//! and evaluation), timed inside real solves of straight `k_aggr = 0.5`
-//! from the iteration records' clock: the mean over the solve's qualifying
-//! iterations, each preceded by one in the same stage.
+//! Riccati sweep and the forward pass, the regulator being the stage's
+//! already; one projection and evaluation), timed inside real solves of
+//! straight `k_aggr = 0.5` from the iteration records' clock: the mean over
+//! the solve's qualifying iterations, each preceded by one in the same
+//! stage.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
