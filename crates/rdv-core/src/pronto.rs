@@ -1158,16 +1158,14 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
     }
 
     /// Marks the violated constraints as elastic (feasibility phase); marks
-    /// stay for the rest of the phase so the barrier does not flip.
+    /// stay for the rest of the phase so the barrier does not flip. Reads
+    /// the margins the last [`Self::evaluate`] of the current trajectory
+    /// kept (a constraint that does not apply is kept as
+    /// [`NOT_APPLICABLE`], never violated).
     fn mark_violations(&mut self) {
-        let (p, n) = (self.p, self.n);
-        let kappa = self.s.kappa;
-        for (k, kn) in self.knots.iter_mut().enumerate().take(self.n + 1) {
-            let xa: [f64; NX] = kn.x.into();
-            let ua: [f64; NU] = kn.u.into();
-            let margins = p.margins(knot_kind(k, n), &xa, &ua, kappa, &kn.rel.shift);
-            for (j, z) in margins.iter().enumerate() {
-                if matches!(z, Some(z) if *z < 0.0) {
+        for kn in self.knots.iter_mut().take(self.n + 1) {
+            for (j, z) in kn.margins.iter().enumerate() {
+                if *z < 0.0 {
                     kn.rel.mask |= 1 << j;
                 }
             }
@@ -1208,8 +1206,10 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             tracking_scale,
             ..*sp
         };
+        // the margins without the bounds' shifts, then the marks they call for
+        self.evaluate(&fp, false);
         self.mark_violations();
-        let value = self.evaluate(&fp, false);
+        let value = self.revalue(&fp);
         let r = self.continuation(
             &mut fp,
             value,
