@@ -1172,17 +1172,14 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
         }
     }
 
-    /// Whether a state constraint is violated at knot `k`.
+    /// Whether a state constraint is violated at knot `k`, the end of the
+    /// window the last feasibility phase solved on: reads the margins its
+    /// last evaluation kept, which took that knot as the terminal one (state
+    /// constraints only).
     fn violated_at(&self, k: usize) -> bool {
-        let Some(kn) = self.knots.get(k) else {
-            return false;
-        };
-        let xa: [f64; NX] = kn.x.into();
-        let ua: [f64; NU] = kn.u.into();
-        let margins = self
-            .p
-            .margins(KnotKind::Terminal, &xa, &ua, self.s.kappa, &kn.rel.shift);
-        margins.iter().any(|z| matches!(z, Some(z) if *z < 0.0))
+        self.knots
+            .get(k)
+            .is_some_and(|kn| kn.margins.iter().any(|z| *z < 0.0))
     }
 
     /// Feasibility phase on the first `window` steps: one continuation with
@@ -2039,6 +2036,47 @@ mod tests {
                 assert_eq!(a.to_bits(), b.to_bits());
             }
         });
+    }
+
+    /// After a feasibility phase on a window, the check for a violation at
+    /// its end (which grows the window) reads the kept margins and agrees
+    /// with the state constraints computed afresh there: turn90 starts over
+    /// `airspeed_max` for about 2 s, so a 0.5 s window ends violated and a
+    /// 10 s one (the solver's first) does not.
+    #[test]
+    fn the_window_end_check_agrees_with_the_constraints() {
+        let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
+        let settings = Settings::default();
+        for (seconds, violated) in [(0.5, true), (FEASIBILITY_WINDOW, false)] {
+            let mut knots = vec![Knot::default(); p.knots()];
+            let mut ws = Workspace::new(&mut knots, &mut []);
+            let mut env = Silent;
+            let mut solver = Pronto::new(&p, &settings, &mut ws, &mut env, None);
+            solver.set_desired();
+            cold_start(&mut solver);
+            let sp = StageParams {
+                eps: settings.eps_initial,
+                delta: settings.delta_initial,
+                kappa: settings.kappa,
+                rho: settings.violation_weight,
+                tracking_scale: 1.0,
+            };
+            let window = (seconds / p.dt) as usize;
+            solver
+                .window_phase(window, &sp, settings.feasibility_tracking_scale)
+                .unwrap();
+            let kn = &solver.knots[window];
+            let fresh = p.margins(
+                KnotKind::Terminal,
+                &kn.x.into(),
+                &kn.u.into(),
+                settings.kappa,
+                &kn.rel.shift,
+            );
+            let fresh = fresh.iter().any(|z| matches!(z, Some(z) if *z < 0.0));
+            assert_eq!(solver.violated_at(window), violated, "{seconds} s");
+            assert_eq!(fresh, violated, "{seconds} s");
+        }
     }
 
     /// A direction along a trajectory whose Jacobians are not finite at two
