@@ -2,9 +2,9 @@
 """Independent reference: rdv's discretised optimal control problem in CasADi,
 solved by IPOPT (MUMPS, adaptive barrier).
 
-Written from SPEC.md, not from rdv's code: the same scenario file, the same
+Written from the problem's definition (docs/model.md), not from rdv's code: the same scenario file, the same
 RK4 step with zero-order-hold inputs and `dt`, the same weights, desired curve
-(SPEC 7) and initial guess (SPEC 8), the constraints of SPEC 5 as hard path
+(model.md §7) and initial guess (model.md §8), the constraints of model.md §5 as hard path
 constraints at their knots (input constraints at 0..N-1, state constraints at
 1..N), multiple shooting. When the initial state violates a state constraint
 (turn90 starts above v_max) no trajectory is feasible; the state constraints
@@ -57,7 +57,7 @@ def load(path, dt_override):
         t_m=man["start_time_s"], s_f=man["descent_distance_max_m"],
         v0=man["cruise_speed_m_s"], v_f=man["final_speed_m_s"],
     )
-    # UGV path: (curvature, length) per segment (SPEC 3)
+    # UGV path: (curvature, length) per segment (model.md §3)
     segs = []
     for seg in g0["path"]:
         if seg["type"] == "straight":
@@ -77,7 +77,7 @@ def load(path, dt_override):
 
 class Path:
     """Curvature with smootherstep blends centred on segment boundaries, and
-    its closed-form heading integral (SPEC 3)."""
+    its closed-form heading integral (model.md §3)."""
 
     def __init__(self, p):
         self.chi0 = p["ugv0"][2]
@@ -116,7 +116,7 @@ class Path:
 
 
 def airspeed_and_crab(p, V, chi, gam, lib=ca):
-    """Wind triangle (SPEC 2): airspeed and crab angle chi - psi."""
+    """Wind triangle (model.md §2): airspeed and crab angle chi - psi."""
     wx, wy, wz = p["wind"]
     vw2 = wx * wx + wy * wy + wz * wz
     along = wx * lib.cos(chi) * lib.cos(gam) + wy * lib.sin(chi) * lib.cos(gam) - wz * lib.sin(gam)
@@ -155,7 +155,7 @@ def dynamics(p, path):
     k3 = fc(x + 0.5 * dt * k2, u)
     k4 = fc(x + dt * k3, u)
     step = ca.Function("F", [x, u], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
-    # constraints (SPEC 5), scaled by their ranges: c <= 0
+    # constraints (model.md §5), scaled by their ranges: c <= 0
     def two(q, lo, hi):
         return [(lo - q) / (hi - lo), (q - hi) / (hi - lo)]
     n_lf = L / (m * g)
@@ -212,7 +212,7 @@ def trim(p, va):
 
 
 def desired(p, path, k_aggr):
-    """Desired state and input per knot (SPEC 7) and the predicted T_r,d."""
+    """Desired state and input per knot (model.md §7) and the predicted T_r,d."""
     z0, s_f, v0, v_f, t_m = p["uav0"][2], p["s_f"], p["v0"], p["v_f"], p["t_m"]
     m, g, rho, S = p["m"], p["g"], p["rho"], p["S"]
     gam0 = math.asin(z0 / s_f)
@@ -247,7 +247,7 @@ def desired(p, path, k_aggr):
 
 
 def initial(p, path, step, n):
-    """SPEC 8: straight and level at z0 and v0, rolled out under the trim."""
+    """model.md §8: straight and level at z0 and v0, rolled out under the trim."""
     n0, e0, d0, v, gam, chi, phi = p["uav0"]
     gn, ge, hg, vg = p["ugv0"]
     c, s = math.cos(hg), math.sin(hg)
@@ -340,7 +340,7 @@ def main():
     ex_st = np.max(np.array(ps.map(n)(Xs[1:].T)), axis=1)
     max_violation = {name: max(float(v), 0.0) for name, v in
                      zip(NAMES_INPUT + NAMES_STATE, list(ex_in) + list(ex_st))}
-    # rendezvous (SPEC 7): first e_z >= -0.1 m after t_m, interpolated
+    # rendezvous (model.md §7): first e_z >= -0.1 m after t_m, interpolated
     t = np.arange(n + 1) * dt
     rv = None
     for k in range(1, n + 1):

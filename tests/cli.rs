@@ -569,3 +569,22 @@ fn certify_rejects_what_is_not_an_rdv_log() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--kaggr"));
 }
+
+/// README's sweep: the CSV may go into the log directory the sweep creates.
+#[test]
+fn sweep_writes_its_csv_into_the_log_directory_it_creates() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["sweep", "--out-dir", "runs", "--csv", "runs/sweep.csv"])
+        .args(["--kaggr", "0.5", "--dt", "0.2", "--quiet"])
+        .output()
+        .unwrap();
+    assert_exit_ok(&out);
+    let csv = std::fs::read_to_string(dir.path().join("runs/sweep.csv")).unwrap();
+    assert!(
+        csv.starts_with("kaggr,status,") && csv.contains("\n0.5,converged,"),
+        "{csv}"
+    );
+    assert!(dir.path().join("runs/straight_k0.50.mcap").is_file());
+}

@@ -6,8 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
-use rdv_cli::run::{solve_scenario, Overrides};
+use rdv_cli::overrides::{Caller, Overrides};
 use rdv_cli::scenario_file::{ScenarioFile, STRAIGHT_TOML, TURN90_TOML};
+use rdv_cli::solve::solve_scenario;
 use rdv_cli::Error;
 use rdv_core::pronto::Settings;
 use rdv_core::scenario::Scenario;
@@ -89,7 +90,7 @@ proptest! {
         let result = ScenarioFile::parse(&text, "mutated").and_then(|f| {
             // a tiny budget: this checks robustness, not convergence
             let o = Overrides { max_iterations: Some(2), ..Overrides::default() };
-            solve_scenario(&f, &text, 0.5, &o, &mut |_| {})
+            solve_scenario(&f, &text, 0.5, &o, Caller::CommandLine, &mut |_| {})
         });
         match result {
             Ok(sol) => {

@@ -116,10 +116,12 @@ def test_missing_file_and_unwritable_output(solved, tmp_path):
 
 def test_bad_kaggr_and_options():
     sc = rdv.Scenario.default()
-    with pytest.raises(rdv.ScenarioError, match="--kaggr"):
-        rdv.solve(sc, kaggr=1.5)
-    with pytest.raises(rdv.ScenarioError, match="--dt"):
-        rdv.solve(sc, kaggr=0.5, dt=0.0)
+    # the parameter as Python calls it, never the command line's flag
+    for kwargs, name in [({"kaggr": 1.5}, "kaggr"), ({"dt": 0.0}, "dt"), ({"max_time": -1.0}, "max_time"),
+                         ({"max_iter": 0}, "max_iter")]:
+        with pytest.raises(rdv.ScenarioError, match=rf"\b{name} = ") as e:
+            rdv.solve(sc, **{"kaggr": 0.5, **kwargs})
+        assert "--" not in str(e.value), str(e.value)
     with pytest.raises(rdv.ScenarioError, match="unknown scenario"):
         rdv.Scenario.builtin("loop")
     with pytest.raises(rdv.ScenarioError, match="unknown state"):
@@ -135,7 +137,7 @@ def test_any_thread_count_gives_the_same_solution(solved):
         assert other.cost == solved.cost
         assert other.summary()["iterations"] == solved.summary()["iterations"]
     for bad in [-1, 257]:
-        with pytest.raises(rdv.ScenarioError, match="--threads"):
+        with pytest.raises(rdv.ScenarioError, match=r"\bthreads = "):
             rdv.solve(sc, kaggr=0.5, threads=bad)
 
 
@@ -211,3 +213,23 @@ def test_polish_and_certify(solved, tmp_path):
     cli = json.loads(out.stdout[out.stdout.index("{"):])["certificate"]
     assert cli["verdict"] == "certified_local_optimum"
     assert cli["stationarity"]["residual"] == pytest.approx(again["stationarity"]["residual"], rel=1e-9, abs=1e-15)
+
+
+def test_arrays_are_numpy_from_rust(solved, tmp_path):
+    # the native module hands numpy arrays over, for a solution and a log alike
+    native = solved._native.data()
+    for key in ["t", "x", "u", "uav_position", "ugv_position", "airspeed", "load_factor", "crab_angle"]:
+        assert isinstance(native[key], np.ndarray) and native[key].dtype == np.float64, key
+    assert all(isinstance(v, np.ndarray) for v in native["margins"].values())
+    log = tmp_path / "d.mcap"
+    solved.to_mcap(log)
+    back = rdv._rdv.read_mcap(str(log))
+    for key in ["t", "x", "u", "uav_position"]:
+        assert isinstance(back[key], np.ndarray) and np.array_equal(back[key], native[key]), key
+    assert back["scenario_text"] == rdv.Scenario.default().to_toml()
+    # the names come from Rust, in the order of the columns
+    assert rdv.STATE_NAMES == ("e_x", "e_y", "e_z", "e_v", "e_gamma", "e_chi", "e_phi", "v_G", "s_G")
+    assert rdv.INPUT_NAMES == ("u1", "u2", "u3", "u4")
+    assert set(rdv.CONSTRAINT_NAMES) == set(solved.constraint_margins) and len(rdv.CONSTRAINT_NAMES) == 17
+    # non-finite margins (constraints that do not apply) are NaN, never None
+    assert np.isnan(solved.constraint_margins["airspeed_max"][0])

@@ -1,16 +1,24 @@
 //! Developer tool: certify and polish one scenario, compact output.
 use rdv_cli::certify::{certify, CertifyOptions};
 use rdv_cli::nlp::Trajectory;
+use rdv_cli::overrides::{Caller, Overrides};
 use rdv_cli::polish::{polish, PolishOptions};
-use rdv_cli::run::{solve_scenario, Overrides};
 use rdv_cli::scenario_file::ScenarioFile;
+use rdv_cli::solve::solve_scenario;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map(String::as_str).unwrap_or("straight");
     let k: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.5);
-    let file = ScenarioFile::builtin(name)?;
-    let sol = solve_scenario(&file, "", k, &Overrides::default(), &mut |_| {})?;
+    let (file, _) = ScenarioFile::builtin(name)?;
+    let sol = solve_scenario(
+        &file,
+        "",
+        k,
+        &Overrides::default(),
+        Caller::CommandLine,
+        &mut |_| {},
+    )?;
     let t = Trajectory::from_arrays(&sol.x, &sol.u);
     let opts = CertifyOptions::default();
     let c = certify(&sol.problem, &t, &opts);

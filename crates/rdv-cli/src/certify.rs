@@ -7,10 +7,10 @@
 //! (no barrier weights, no costates): it can check PRONTO's output, the
 //! [`polish`](crate::polish)ed one, or a trajectory read from a log.
 
-use crate::nlp::{
-    active_rows, max_abs, stationarity_terms, Derivatives, Entry, Nlp, Trajectory, Values,
-};
-use crate::qp::solve_qp;
+pub use crate::inertia::Inertia;
+use crate::inertia::{inertia, InertiaError, ZERO_PIVOT};
+use crate::nlp::{active_rows, stationarity_terms, Derivatives, Entry, Nlp, Trajectory, Values};
+use crate::qp::{solve_qp, QpError};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use rdv_core::constraints::{physical_violation, CONSTRAINTS, NC};
@@ -136,17 +136,6 @@ pub struct SecondOrder {
     pub detail: Option<String>,
 }
 
-/// Inertia of a symmetric matrix: numbers of positive, negative and zero eigenvalues.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub struct Inertia {
-    /// Positive eigenvalues.
-    pub positive: usize,
-    /// Negative eigenvalues.
-    pub negative: usize,
-    /// Zero eigenvalues.
-    pub zero: usize,
-}
-
 /// The certificate of one trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Certificate {
@@ -156,7 +145,7 @@ pub struct Certificate {
     pub reasons: Vec<String>,
     /// Bounds moved out for this certificate (empty: the problem as stated).
     pub moved_bounds: Vec<MovedBound>,
-    /// SPEC 6 cost of the trajectory.
+    /// model.md §6 cost of the trajectory.
     pub cost: f64,
     /// Largest dynamics gap (state units).
     pub dynamics_gap: f64,
@@ -400,7 +389,7 @@ pub fn fit_multipliers(
     nlp: &Nlp,
     d: &Derivatives,
     active: &[usize],
-) -> Result<Multipliers, String> {
+) -> Result<Multipliers, QpError> {
     let n = nlp.variables();
     let me = nlp.equalities();
     let na = active.len();
@@ -588,7 +577,7 @@ fn second_order(
     // A pass is a proof at any delta (on the null space of A the Schur
     // complement is H itself); a failure, or an inaccurate factorisation,
     // may be delta's, so smaller ones are tried in turn.
-    let mut last = Err("no regularisation tried".to_string());
+    let mut last = Err(InertiaError::NotTried);
     let mut used = 0.0;
     for &delta in &options.kkt_regularisation {
         for e in upper.iter_mut().filter(|e| e.0 >= n && e.0 == e.1) {
@@ -613,174 +602,7 @@ fn second_order(
             expected,
             passed: false,
             delta: used,
-            detail: Some(why),
+            detail: Some(why.to_string()),
         },
     }
-}
-
-/// Inertia of the symmetric `dim x dim` matrix whose upper triangle is
-/// `upper` (entries `(row, column, value)` with `row <= column`, no
-/// duplicates), from the signs of `D` in a sparse `LDL^T` factorisation
-/// (faer, simplicial, AMD ordering, no pivoting; Sylvester's law of
-/// inertia) of the symmetrically equilibrated matrix (entries at most 1 in
-/// magnitude). Pivots with `|d| <= zero_pivot` count as zero.
-///
-/// Without pivoting the factorisation may break down or lose accuracy on an
-/// indefinite matrix, so the factors are checked by solving `M x = M 1`:
-/// a normwise backward error above [`BACKWARD_ERROR_LIMIT`] is an error,
-/// never an inertia.
-pub fn inertia(dim: usize, upper: &[Entry], zero_pivot: f64) -> Result<Inertia, String> {
-    use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::sparse::linalg::cholesky::{
-        factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
-    };
-    use faer::sparse::linalg::SupernodalThreshold;
-    use faer::sparse::{SparseColMat, Triplet};
-    use faer::{Conj, Mat, Par, Side};
-    if upper
-        .iter()
-        .any(|&(r, c, v)| r > c || c >= dim || !v.is_finite())
-    {
-        return Err("matrix entries out of the upper triangle or not finite".to_string());
-    }
-    // Symmetric equilibration S M S (Ruiz): the same inertia (Sylvester), a
-    // factorisation without pivoting far better behaved.
-    let mut scale = vec![1.0f64; dim];
-    for _ in 0..RUIZ_PASSES {
-        let mut row_max = vec![0.0f64; dim];
-        for &(r, c, v) in upper {
-            let a = (v * scale[r] * scale[c]).abs();
-            row_max[r] = row_max[r].max(a);
-            row_max[c] = row_max[c].max(a);
-        }
-        for (s, m) in scale.iter_mut().zip(&row_max) {
-            if *m > 0.0 {
-                *s /= m.sqrt();
-            }
-        }
-    }
-    let upper: Vec<Entry> = upper
-        .iter()
-        .map(|&(r, c, v)| (r, c, v * scale[r] * scale[c]))
-        .collect();
-    let upper = &upper[..];
-    let triplets: Vec<Triplet<usize, usize, f64>> = upper
-        .iter()
-        .map(|&(r, c, v)| Triplet::new(r, c, v))
-        .collect();
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
-        .map_err(|e| format!("{e:?}"))?;
-    let symbolic = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Upper,
-        SymmetricOrdering::Amd,
-        CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-            ..Default::default()
-        },
-    )
-    .map_err(|e| format!("{e:?}"))?;
-    let mut values = vec![0.0f64; symbolic.len_val()];
-    let par = Par::Seq;
-    let mut buf = MemBuffer::new(
-        symbolic
-            .factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
-            .or(symbolic.solve_in_place_scratch::<f64>(1, par)),
-    );
-    let ldlt = symbolic
-        .factorize_numeric_ldlt(
-            &mut values,
-            a.as_ref(),
-            Side::Upper,
-            Default::default(),
-            par,
-            MemStack::new(&mut buf),
-            Default::default(),
-        )
-        .map_err(|e| format!("LDL^T without pivoting broke down: {e:?}"))?;
-    // backward check: M x = M 1
-    let ones = vec![1.0; dim];
-    let b = symmetric_product(dim, upper, &ones);
-    let mut x = Mat::<f64>::from_fn(dim, 1, |i, _| b.get(i).copied().unwrap_or(0.0));
-    ldlt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut buf));
-    let xv: Vec<f64> = (0..dim).map(|i| x[(i, 0)]).collect();
-    let mx = symmetric_product(dim, upper, &xv);
-    // normwise backward error |M x - b| / (|M| |x| + |b|) (infinity norms)
-    let row_sums = symmetric_product(
-        dim,
-        &upper
-            .iter()
-            .map(|&(r, c, v)| (r, c, v.abs()))
-            .collect::<Vec<_>>(),
-        &ones,
-    );
-    let r: Vec<f64> = mx.iter().zip(&b).map(|(p, q)| p - q).collect();
-    let backward =
-        max_abs(&r) / (max_abs(&row_sums) * max_abs(&xv) + max_abs(&b)).max(f64::MIN_POSITIVE);
-    let accurate = backward <= BACKWARD_ERROR_LIMIT; // false for NaN
-    if !accurate {
-        return Err(format!(
-            "LDL^T without pivoting is unstable here (backward error {backward:.1e})"
-        ));
-    }
-    let SymbolicCholeskyRaw::Simplicial(s) = symbolic.raw() else {
-        return Err("faer chose a supernodal factorisation".to_string());
-    };
-    let col_ptr = s.col_ptr();
-    let row_idx = s.row_idx();
-    let mut inertia = Inertia {
-        positive: 0,
-        negative: 0,
-        zero: 0,
-    };
-    for j in 0..dim {
-        // the simplicial factor stores D on the diagonal, first in each column
-        let first = col_ptr.get(j).copied().unwrap_or(usize::MAX);
-        if row_idx.get(first) != Some(&j) {
-            return Err(format!(
-                "column {j} of the factor does not start at its diagonal"
-            ));
-        }
-        let d = values.get(first).copied().unwrap_or(f64::NAN);
-        if !d.is_finite() {
-            return Err("non-finite pivot".to_string());
-        }
-        if d.abs() <= zero_pivot {
-            inertia.zero += 1;
-        } else if d > 0.0 {
-            inertia.positive += 1;
-        } else {
-            inertia.negative += 1;
-        }
-    }
-    Ok(inertia)
-}
-
-/// Pivots of the equilibrated KKT matrix at or below this count as zero.
-pub const ZERO_PIVOT: f64 = 1e-14;
-
-/// Passes of the symmetric equilibration before the factorisation.
-const RUIZ_PASSES: usize = 10;
-
-/// Largest normwise backward error of a solve with the `LDL^T` factors
-/// accepted as evidence that the factorisation (and so its inertia) is sound.
-pub const BACKWARD_ERROR_LIMIT: f64 = 1e-10;
-
-/// `M v` for the symmetric `M` given by its upper triangle.
-fn symmetric_product(dim: usize, upper: &[Entry], v: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; dim];
-    for &(r, c, a) in upper {
-        let (Some(&vr), Some(&vc)) = (v.get(r), v.get(c)) else {
-            continue;
-        };
-        if let Some(o) = out.get_mut(r) {
-            *o += a * vc;
-        }
-        if r != c {
-            if let Some(o) = out.get_mut(c) {
-                *o += a * vr;
-            }
-        }
-    }
-    out
 }

@@ -45,8 +45,12 @@ impl Error {
     }
 
     /// Maps a core validation error to the scenario file's keys and units.
-    pub fn from_core(e: rdv_core::problem::InputError) -> Self {
+    pub fn from_core(e: rdv_core::validate::InputError) -> Self {
         let (key, factor) = file_key(e.field);
+        let key = match e.index {
+            Some(i) => format!("{key}[{i}]"),
+            None => key.to_string(),
+        };
         let mut allowed = e.allowed.to_string();
         for (core, _) in KEYS {
             // only dotted names: bare words such as `dt` also appear in prose
@@ -55,7 +59,7 @@ impl Error {
             }
         }
         Error::Input {
-            field: key.to_string(),
+            field: key,
             value: e.value * factor,
             allowed,
         }
@@ -115,7 +119,6 @@ const KEYS: &[(&str, (&str, f64))] = &[
     ("dt", ("grid.dt_s", 1.0)),
     ("t_tail", ("grid.tail_s", 1.0)),
     ("horizon", ("grid.horizon_s", 1.0)),
-    ("k_aggr", ("--kaggr", 1.0)),
 ];
 
 fn file_key(core: &str) -> (&str, f64) {

@@ -1,23 +1,36 @@
 //! The library the `rdv` CLI and the Python module share: scenario files,
-//! solving, summaries and MCAP logs (see README.md).
+//! solving, summaries and MCAP logs (see README.md and docs/cli.md).
 //!
-//! Data flows one way: [`scenario_file`] -> [`run`] (problem, solver,
-//! solution) -> [`summary`] and [`log`]. Offline, with the default feature
-//! `certify`: a solution's trajectory -> [`nlp`] (the hard-constrained
-//! problem) -> `polish` (SQP) and `certify` (KKT and inertia), with `qp` the
-//! clarabel wrapper both use.
+//! Data flows one way, and the modules import in that order only:
+//! [`scenario_file`] and [`overrides`] -> [`solve`] (problem, solver,
+//! [`Solution`](solve::Solution)) -> [`record`] (per knot), [`summary`],
+//! [`sweep`], [`text`] -> [`log`] (write and read MCAP); [`files`] does
+//! every file's input and output, [`error`] names what went wrong. Offline,
+//! with the default feature `certify`: a solution's trajectory -> [`nlp`]
+//! (the hard-constrained problem) -> `polish` (SQP) and `certify` (KKT and
+//! inertia, with `inertia` the factorisation), `qp` the clarabel wrapper
+//! both use, and `offline` their place in a solution.
 
 #[cfg(feature = "certify")]
 pub mod certify;
 pub mod error;
+pub mod files;
+#[cfg(feature = "certify")]
+pub mod inertia;
 pub mod log;
 pub mod nlp;
+#[cfg(feature = "certify")]
+pub mod offline;
+pub mod overrides;
 #[cfg(feature = "certify")]
 pub mod polish;
 #[cfg(feature = "certify")]
 pub mod qp;
-pub mod run;
+pub mod record;
 pub mod scenario_file;
+pub mod solve;
 pub mod summary;
+pub mod sweep;
+pub mod text;
 
 pub use error::Error;

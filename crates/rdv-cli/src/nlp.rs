@@ -1,11 +1,11 @@
-//! The full-horizon discretised NLP of SPEC 6 and 9 with the constraints
-//! hard (SPEC 5): what `certify` checks a trajectory
+//! The full-horizon discretised NLP of model.md §6 and 9 with the constraints
+//! hard (model.md §5): what `certify` checks a trajectory
 //! against and `polish` solves by SQP.
 //!
 //! Variables `w = (u_0, x_1, u_1, ..., x_{N-1}, u_{N-1}, x_N)` (`x_0` is
 //! given), `13 N` of them; equality constraints `h_k = x_{k+1} - F(x_k, u_k)`
-//! (the RK4 step, SPEC 9), `9 N` rows; inequality constraints the scaled
-//! `c_j(x_k, u_k) <= 0` at the knots where they apply (SPEC 5). The
+//! (the RK4 step, solver.md), `9 N` rows; inequality constraints the scaled
+//! `c_j(x_k, u_k) <= 0` at the knots where they apply (model.md §5). The
 //! Lagrangian is `L = J + y_eq^T h + y_in^T c`, `y_in >= 0`.
 //!
 //! Everything is evaluated with rdv-core's own formulas (the generic
@@ -23,14 +23,14 @@ use rdv_core::rk4::{step, step_hessian, step_jacobian, HessXU, Input, State};
 /// A state-input sequence: `N + 1` states and `N` inputs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
-    /// States `x_0 ..= x_N` (SPEC 4 order).
+    /// States `x_0 ..= x_N` (model.md §4 order).
     pub x: Vec<State>,
-    /// Inputs `u_0 .. u_{N-1}` (SPEC 4 order).
+    /// Inputs `u_0 .. u_{N-1}` (model.md §4 order).
     pub u: Vec<Input>,
 }
 
 impl Trajectory {
-    /// From per-knot arrays as a [`Solution`](crate::run::Solution) stores
+    /// From per-knot arrays as a [`Solution`](crate::solve::Solution) stores
     /// them (one input per knot; the last is ignored).
     pub fn from_arrays(x: &[[f64; NX]], u: &[[f64; NU]]) -> Self {
         let n = x.len().saturating_sub(1);
@@ -47,8 +47,8 @@ impl Trajectory {
             .enumerate()
             .map(|(k, x)| {
                 let mut knot = Knot::default();
-                knot.x = *x;
-                knot.u = self.u.get(k).or(self.u.last()).copied().unwrap_or_default();
+                knot.plan.x = *x;
+                knot.plan.u = self.u.get(k).or(self.u.last()).copied().unwrap_or_default();
                 knot
             })
             .collect()
@@ -81,7 +81,7 @@ pub type Entry = (usize, usize, f64);
 /// their bound shifts: feasible means `<= 0`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Values {
-    /// SPEC 6 objective `J` (barrier excluded).
+    /// model.md §6 objective `J` (barrier excluded).
     pub cost: f64,
     /// Dynamics residuals `h`, `9 N` (row `9 k + i`: component `i` of `h_k`).
     pub dynamics: Vec<f64>,
@@ -147,7 +147,7 @@ impl<'p> Nlp<'p> {
 
     /// The NLP with the bounds moved out where `t` violates a constraint
     /// from the first knot it applies at onwards, without a break: a
-    /// violation the given initial state forces (turn90's airspeed, SPEC 5),
+    /// violation the given initial state forces (turn90's airspeed, model.md §5),
     /// which no trajectory can avoid. Each such row's bound moves to `t`'s
     /// own value there, so `t` is feasible for the result and an optimum of
     /// it is the best trajectory that violates no more than `t` does.

@@ -97,7 +97,7 @@ impl PolishStatus {
 /// One SQP iteration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PolishIteration {
-    /// SPEC 6 cost before the step.
+    /// model.md §6 cost before the step.
     pub cost: f64,
     /// Largest dynamics gap or scaled constraint violation before the step.
     pub infeasibility: f64,
@@ -176,7 +176,7 @@ pub fn polish(
         let (p, z) = match solve_qp_full(&qp.p, &d.gradient, &qp.a, &qp.b, &qp.cones) {
             Ok(s) => s,
             Err(why) => {
-                status = PolishStatus::QpFailed(why);
+                status = PolishStatus::QpFailed(why.to_string());
                 break;
             }
         };
@@ -186,18 +186,7 @@ pub fn polish(
         let z_in = z.get(me..).map(<[f64]>::to_vec).unwrap_or_default();
         let step = max_abs(&p);
         let infeasibility = infeasibility(&values);
-        let predicted = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>();
-        // a step too small to matter, or one that can no longer change the
-        // cost beyond round-off on a feasible point
-        // or a point already stationary with the QP's multipliers
-        let kkt = {
-            let (r, terms) = stationarity_terms(&d, &z_eq, &z_in);
-            max_abs(&r) <= options.stationarity_tolerance * terms.max(f64::MIN_POSITIVE)
-        };
-        let negligible = (kkt
-            || predicted.abs() <= options.cost_tolerance * (1.0 + values.cost.abs()))
-            && infeasibility <= options.feasibility_tolerance;
-        if step <= options.step_tolerance || negligible {
+        if converged(options, &d, &values, &p, (&z_eq, &z_in), infeasibility) {
             iterations.push(PolishIteration {
                 cost: values.cost,
                 infeasibility,
@@ -209,47 +198,9 @@ pub fn polish(
             status = PolishStatus::Converged;
             break;
         }
-        let ymax = max_abs(&z);
-        mu = mu.max(2.0 * ymax + 1e-6);
-        let merit0 = merit(&values, mu);
-        let slope = d.gradient.iter().zip(&p).map(|(g, s)| g * s).sum::<f64>()
-            - mu * violation_sum(&values);
-        // the allowance of a few ulps of the merit lets round-off-sized steps pass
-        let allowance = 1e-14 * merit0.abs();
-        let acceptable = |v: &Values, alpha: f64| {
-            merit(v, mu) <= merit0 + 1e-4 * alpha * slope.min(0.0) + allowance
-        };
-        let point = |wt: Vec<f64>| {
-            let tt = nlp.unpack(&wt);
-            let tv = nlp.values(&tt);
-            (wt, tt, tv)
-        };
-        let mut alpha = 1.0;
-        let mut accepted = None;
-        let mut second_order_correction = false;
-        let full = point(w.iter().zip(&p).map(|(a, s)| a + s).collect());
-        if acceptable(&full.2, 1.0) {
-            accepted = Some(full);
-        } else {
-            // Maratos: the full step may raise the l1 merit only through the
-            // constraints' curvature; correct it once by the QP with the
-            // constraints re-linearised at the trial point (same matrices)
-            let soc_b = soc_rhs(&qp, &d, &p, &full.2, me);
-            if let Ok((q, _)) = solve_qp_full(&qp.p, &d.gradient, &qp.a, &soc_b, &qp.cones) {
-                let corrected = point(w.iter().zip(&q).map(|(a, s)| a + s).collect());
-                if acceptable(&corrected.2, 1.0) {
-                    accepted = Some(corrected);
-                    second_order_correction = true;
-                }
-            }
-            while accepted.is_none() && alpha > 1e-12 {
-                alpha *= 0.5;
-                let trial = point(w.iter().zip(&p).map(|(a, s)| a + alpha * s).collect());
-                if acceptable(&trial.2, alpha) {
-                    accepted = Some(trial);
-                }
-            }
-        }
+        mu = mu.max(2.0 * max_abs(&z) + 1e-6);
+        let (accepted, alpha, second_order_correction) =
+            merit_line_search(&nlp, &qp, &d, &w, &p, &values, mu);
         iterations.push(PolishIteration {
             cost: values.cost,
             infeasibility,
@@ -288,11 +239,87 @@ pub fn polish(
     (t, report)
 }
 
+/// Whether the SQP has converged at `values` with the QP step `p` and its
+/// multipliers `z`: a step too small to matter, or, on a feasible point,
+/// one that can no longer change the cost beyond round-off, or a point
+/// already stationary with the QP's multipliers.
+fn converged(
+    options: &PolishOptions,
+    d: &crate::nlp::Derivatives,
+    values: &Values,
+    p: &[f64],
+    (z_eq, z_in): (&[f64], &[f64]),
+    infeasibility: f64,
+) -> bool {
+    let predicted = d.gradient.iter().zip(p).map(|(g, s)| g * s).sum::<f64>();
+    let kkt = {
+        let (r, terms) = stationarity_terms(d, z_eq, z_in);
+        max_abs(&r) <= options.stationarity_tolerance * terms.max(f64::MIN_POSITIVE)
+    };
+    let negligible = (kkt || predicted.abs() <= options.cost_tolerance * (1.0 + values.cost.abs()))
+        && infeasibility <= options.feasibility_tolerance;
+    max_abs(p) <= options.step_tolerance || negligible
+}
+
+/// A trial point of the SQP: variables, trajectory and values.
+type Trial = (Vec<f64>, Trajectory, Values);
+
+/// Backtracking on the l1 merit with penalty `mu` along the QP step `p`
+/// from `w`: the full step, else once its second-order correction, else
+/// halved steps. Returns the accepted point (if any), the step length and
+/// whether the correction was taken.
+fn merit_line_search(
+    nlp: &Nlp,
+    qp: &Qp,
+    d: &crate::nlp::Derivatives,
+    w: &[f64],
+    p: &[f64],
+    values: &Values,
+    mu: f64,
+) -> (Option<Trial>, f64, bool) {
+    let me = nlp.equalities();
+    let merit0 = merit(values, mu);
+    let slope =
+        d.gradient.iter().zip(p).map(|(g, s)| g * s).sum::<f64>() - mu * violation_sum(values);
+    // the allowance of a few ulps of the merit lets round-off-sized steps pass
+    let allowance = 1e-14 * merit0.abs();
+    let acceptable =
+        |v: &Values, alpha: f64| merit(v, mu) <= merit0 + 1e-4 * alpha * slope.min(0.0) + allowance;
+    let point = |wt: Vec<f64>| {
+        let tt = nlp.unpack(&wt);
+        let tv = nlp.values(&tt);
+        (wt, tt, tv)
+    };
+    let full = point(w.iter().zip(p).map(|(a, s)| a + s).collect());
+    if acceptable(&full.2, 1.0) {
+        return (Some(full), 1.0, false);
+    }
+    // Maratos: the full step may raise the l1 merit only through the
+    // constraints' curvature; correct it once by the QP with the
+    // constraints re-linearised at the trial point (same matrices)
+    let soc_b = soc_rhs(qp, d, p, &full.2, me);
+    if let Ok((q, _)) = solve_qp_full(&qp.p, &d.gradient, &qp.a, &soc_b, &qp.cones) {
+        let corrected = point(w.iter().zip(&q).map(|(a, s)| a + s).collect());
+        if acceptable(&corrected.2, 1.0) {
+            return (Some(corrected), 1.0, true);
+        }
+    }
+    let mut alpha = 1.0;
+    while alpha > 1e-12 {
+        alpha *= 0.5;
+        let trial = point(w.iter().zip(p).map(|(a, s)| a + alpha * s).collect());
+        if acceptable(&trial.2, alpha) {
+            return (Some(trial), alpha, false);
+        }
+    }
+    (None, alpha, false)
+}
+
 fn relaxed_rows(nlp: &Nlp) -> bool {
     nlp.shifts.iter().any(|s| *s != 0.0)
 }
 
-/// Rendezvous time (SPEC 7) of a trajectory \[s after t_m\].
+/// Rendezvous time (model.md §7) of a trajectory \[s after t_m\].
 pub fn rendezvous_time(problem: &Problem, t: &Trajectory) -> Option<f64> {
     rendezvous(problem, &t.knots()).map(|r| r.time)
 }

@@ -9,6 +9,26 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
+/// Why a QP has no solution.
+#[derive(Clone, Debug, PartialEq)]
+pub enum QpError {
+    /// clarabel refused the settings or the problem data.
+    Setup(String),
+    /// clarabel ended without a solution, with this status.
+    Unsolved(SolverStatus),
+}
+
+impl std::fmt::Display for QpError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            QpError::Setup(e) => write!(f, "{e}"),
+            QpError::Unsolved(status) => write!(f, "clarabel: {status:?}"),
+        }
+    }
+}
+
+impl std::error::Error for QpError {}
+
 /// Solves a clarabel QP and returns its primal solution, or why not.
 pub fn solve_qp(
     p: &CscMatrix<f64>,
@@ -16,7 +36,7 @@ pub fn solve_qp(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, QpError> {
     solve_qp_full(p, q, a, b, cones).map(|(x, _)| x)
 }
 
@@ -27,7 +47,7 @@ pub fn solve_qp_full(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
-) -> Result<(Vec<f64>, Vec<f64>), String> {
+) -> Result<(Vec<f64>, Vec<f64>), QpError> {
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
@@ -35,13 +55,14 @@ pub fn solve_qp_full(
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
         .build()
-        .map_err(|e| e.to_string())?;
-    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings).map_err(|e| e.to_string())?;
+        .map_err(|e| QpError::Setup(e.to_string()))?;
+    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings)
+        .map_err(|e| QpError::Setup(e.to_string()))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             Ok((solver.solution.x.clone(), solver.solution.z.clone()))
         }
-        other => Err(format!("clarabel: {other:?}")),
+        other => Err(QpError::Unsolved(other)),
     }
 }

@@ -16,6 +16,22 @@ pub const STRAIGHT_TOML: &str = include_str!("../../../scenarios/straight.toml")
 /// The 90-degree-turn scenario file.
 pub const TURN90_TOML: &str = include_str!("../../../scenarios/turn90.toml");
 
+/// The built-in scenarios: name and file text.
+pub const BUILTIN: [(&str, &str); 2] = [("straight", STRAIGHT_TOML), ("turn90", TURN90_TOML)];
+
+/// The text of a built-in scenario.
+pub fn builtin_text(name: &str) -> Result<&'static str, Error> {
+    BUILTIN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+        .ok_or_else(|| {
+            Error::Usage(format!(
+                "unknown scenario '{name}': allowed straight, turn90"
+            ))
+        })
+}
+
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -34,7 +50,7 @@ pub struct ScenarioFile {
     pub uav_initial: UavInitialSection,
     /// UGV start and path.
     pub ugv: UgvSection,
-    /// Manoeuvre (SPEC 7).
+    /// Manoeuvre (model.md §7).
     pub manoeuvre: ManoeuvreSection,
     /// Time grid.
     pub grid: GridSection,
@@ -135,7 +151,7 @@ pub enum SegmentEntry {
     },
 }
 
-/// `[manoeuvre]` (SPEC 7)
+/// `[manoeuvre]` (model.md §7)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
@@ -158,7 +174,7 @@ pub struct GridSection {
     pub horizon_s: Option<f64>,
 }
 
-/// `[weights]`: diagonals in the SPEC 4 state/input order.
+/// `[weights]`: diagonals in the model.md §4 state/input order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
@@ -249,24 +265,25 @@ impl ScenarioFile {
         })
     }
 
-    /// Reads and parses a file.
-    pub fn load(path: &std::path::Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::parse(&text, &path.display().to_string())
+    /// Reads and parses a file; returns it with its text.
+    pub fn load(path: &std::path::Path) -> Result<(Self, String), Error> {
+        let text = crate::files::read_text(path)?;
+        Ok((Self::parse(&text, &path.display().to_string())?, text))
     }
 
-    /// A built-in scenario by name (`straight`, `turn90`).
-    pub fn builtin(name: &str) -> Result<Self, Error> {
-        match name {
-            "straight" => Self::parse(STRAIGHT_TOML, "built-in straight"),
-            "turn90" => Self::parse(TURN90_TOML, "built-in turn90"),
-            other => Err(Error::Usage(format!(
-                "unknown built-in scenario '{other}': allowed straight, turn90"
-            ))),
+    /// The file at `path`, or without one the built-in straight-line
+    /// scenario (the commands' default), with its text.
+    pub fn load_or_default(path: Option<&std::path::Path>) -> Result<(Self, String), Error> {
+        match path {
+            Some(p) => Self::load(p),
+            None => Self::builtin("straight").map(|(f, text)| (f, text.to_string())),
         }
+    }
+
+    /// A built-in scenario by name (one of [`BUILTIN`]), with its text.
+    pub fn builtin(name: &str) -> Result<(Self, &'static str), Error> {
+        let text = builtin_text(name)?;
+        Ok((Self::parse(text, &format!("built-in {name}"))?, text))
     }
 
     /// The TOML text of this scenario.
@@ -277,9 +294,39 @@ impl ScenarioFile {
     /// The core scenario and solver settings, validated: every number finite
     /// and in range (errors name the key).
     pub fn to_core(&self) -> Result<(Scenario, Settings), Error> {
-        let deg = std::f64::consts::PI / 180.0;
-        let u = &self.uav;
-        let l = &self.limits;
+        let uav = self.uav.to_core()?;
+        let path = self.ugv.path()?;
+        let scenario = Scenario {
+            uav,
+            limits: self.limits.to_core(),
+            wind: Wind {
+                north: self.wind.north_m_s,
+                east: self.wind.east_m_s,
+                down: self.wind.down_m_s,
+            },
+            path,
+            uav0: self.uav_initial.to_core(),
+            ugv_speed0: self.ugv.speed_m_s,
+            t_m: self.manoeuvre.start_time_s,
+            s_f: self.manoeuvre.descent_distance_max_m,
+            v0: self.manoeuvre.cruise_speed_m_s,
+            v_f: self.manoeuvre.final_speed_m_s,
+            dt: self.grid.dt_s,
+            horizon: self.grid.horizon()?,
+            weights: self.weights.to_core(),
+        };
+        // the core's validation, with its field names mapped to the file's keys
+        rdv_core::validate::scenario(&scenario, 0.5).map_err(Error::from_core)?;
+        Ok((scenario, self.solver.to_core()?))
+    }
+}
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+impl UavSection {
+    /// The UAV's parameters (finite: the core checks their ranges).
+    fn to_core(&self) -> Result<Uav, Error> {
+        let u = self;
         for (k, v) in [
             ("uav.mass_kg", u.mass_kg),
             ("uav.wing_area_m2", u.wing_area_m2),
@@ -290,104 +337,88 @@ impl ScenarioFile {
         ] {
             finite(k, v)?;
         }
-        let mut segments = Vec::with_capacity(self.ugv.path.len());
-        for (i, s) in self.ugv.path.iter().enumerate() {
-            segments.push(match *s {
-                SegmentEntry::Straight { length_m } => Segment::Straight {
-                    length: finite_indexed("length_m", i, length_m)?,
-                },
-                SegmentEntry::Arc {
-                    radius_m,
-                    angle_deg,
-                } => Segment::Arc {
-                    radius: finite_indexed("radius_m", i, radius_m)?,
-                    angle: finite_indexed("angle_deg", i, angle_deg)? * deg,
-                },
-            });
+        Ok(Uav {
+            mass: u.mass_kg,
+            wing_area: u.wing_area_m2,
+            drag_zero_lift: u.drag_zero_lift,
+            drag_induced: u.drag_induced,
+            air_density: u.air_density_kg_m3,
+            gravity: u.gravity_m_s2,
+        })
+    }
+}
+
+impl LimitsSection {
+    /// The limits in the core's units (radians).
+    fn to_core(&self) -> Limits {
+        let l = self;
+        Limits {
+            airspeed_min: l.airspeed_min_m_s,
+            airspeed_max: l.airspeed_max_m_s,
+            load_factor_min: l.load_factor_min,
+            load_factor_max: l.load_factor_max,
+            flight_path_min: l.flight_path_min_deg * DEG,
+            flight_path_max: l.flight_path_max_deg * DEG,
+            thrust_max: l.thrust_max_n,
+            roll_max: l.roll_max_deg * DEG,
+            roll_rate_max: l.roll_rate_max_deg_s * DEG,
+            lift_coefficient_max: l.lift_coefficient_max,
+            ugv_accel_max: l.ugv_accel_max_m_s2,
+            ground_scale: l.ground_scale_m,
+            dock_x: l.dock_x_m,
+            dock_y: l.dock_y_m,
+            dock_z: l.dock_z_m,
+            dock_course: l.dock_course_deg * DEG,
         }
-        let path = Path::new(
-            &segments,
-            [
-                finite("ugv.start_north_m", self.ugv.start_north_m)?,
-                finite("ugv.start_east_m", self.ugv.start_east_m)?,
-            ],
-            finite("ugv.heading_deg", self.ugv.heading_deg)? * deg,
-            self.ugv.curvature_transition_m,
-        )
-        .map_err(|e| self.path_error(e))?;
-        let horizon = match (self.grid.tail_s, self.grid.horizon_s) {
-            (Some(t), None) => Horizon::Tail(t),
-            (None, Some(t)) => Horizon::Fixed(t),
-            _ => {
-                return Err(Error::Usage(
-                    "grid: give exactly one of tail_s or horizon_s".to_string(),
-                ))
-            }
-        };
-        let w = &self.weights;
-        let scenario = Scenario {
-            uav: Uav {
-                mass: u.mass_kg,
-                wing_area: u.wing_area_m2,
-                drag_zero_lift: u.drag_zero_lift,
-                drag_induced: u.drag_induced,
-                air_density: u.air_density_kg_m3,
-                gravity: u.gravity_m_s2,
-            },
-            limits: Limits {
-                airspeed_min: l.airspeed_min_m_s,
-                airspeed_max: l.airspeed_max_m_s,
-                load_factor_min: l.load_factor_min,
-                load_factor_max: l.load_factor_max,
-                flight_path_min: l.flight_path_min_deg * deg,
-                flight_path_max: l.flight_path_max_deg * deg,
-                thrust_max: l.thrust_max_n,
-                roll_max: l.roll_max_deg * deg,
-                roll_rate_max: l.roll_rate_max_deg_s * deg,
-                lift_coefficient_max: l.lift_coefficient_max,
-                ugv_accel_max: l.ugv_accel_max_m_s2,
-                ground_scale: l.ground_scale_m,
-                dock_x: l.dock_x_m,
-                dock_y: l.dock_y_m,
-                dock_z: l.dock_z_m,
-                dock_course: l.dock_course_deg * deg,
-            },
-            wind: Wind {
-                north: self.wind.north_m_s,
-                east: self.wind.east_m_s,
-                down: self.wind.down_m_s,
-            },
-            path,
-            uav0: UavState {
-                position: [
-                    self.uav_initial.north_m,
-                    self.uav_initial.east_m,
-                    self.uav_initial.down_m,
-                ],
-                speed: self.uav_initial.ground_speed_m_s,
-                flight_path: self.uav_initial.flight_path_deg * deg,
-                course: self.uav_initial.course_deg * deg,
-                roll: self.uav_initial.roll_deg * deg,
-            },
-            ugv_speed0: self.ugv.speed_m_s,
-            t_m: self.manoeuvre.start_time_s,
-            s_f: self.manoeuvre.descent_distance_max_m,
-            v0: self.manoeuvre.cruise_speed_m_s,
-            v_f: self.manoeuvre.final_speed_m_s,
-            dt: self.grid.dt_s,
-            horizon,
-            weights: Weights {
-                q: w.q,
-                r: w.r,
-                p1: w.p1,
-                q_reg: w.q_reg,
-                r_reg: w.r_reg,
-                p_reg: w.p_reg,
-            },
-        };
-        // the core's validation, with its field names mapped to the file's keys
-        rdv_core::problem::validate(&scenario, 0.5).map_err(Error::from_core)?;
-        let s = &self.solver;
+    }
+}
+
+impl UavInitialSection {
+    /// The initial UAV state (inertial, radians).
+    fn to_core(&self) -> UavState {
+        let a = self;
+        UavState {
+            position: [a.north_m, a.east_m, a.down_m],
+            speed: a.ground_speed_m_s,
+            flight_path: a.flight_path_deg * DEG,
+            course: a.course_deg * DEG,
+            roll: a.roll_deg * DEG,
+        }
+    }
+}
+
+impl GridSection {
+    /// The horizon rule: exactly one of `tail_s` and `horizon_s`.
+    fn horizon(&self) -> Result<Horizon, Error> {
+        match (self.tail_s, self.horizon_s) {
+            (Some(t), None) => Ok(Horizon::Tail(t)),
+            (None, Some(t)) => Ok(Horizon::Fixed(t)),
+            _ => Err(Error::Usage(
+                "grid: give exactly one of tail_s or horizon_s".to_string(),
+            )),
+        }
+    }
+}
+
+impl WeightsSection {
+    /// The weights (the core checks them).
+    fn to_core(&self) -> Weights {
+        let w = self;
+        Weights {
+            q: w.q,
+            r: w.r,
+            p1: w.p1,
+            q_reg: w.q_reg,
+            r_reg: w.r_reg,
+            p_reg: w.p_reg,
+        }
+    }
+}
+
+impl SolverSection {
+    /// The solver settings, validated.
+    fn to_core(&self) -> Result<Settings, Error> {
+        let s = self;
         if let Some(t) = s.max_time_s {
             if !(t.is_finite() && t > 0.0) {
                 return Err(Error::input(
@@ -422,7 +453,38 @@ impl ScenarioFile {
             warm_start: false,
         };
         settings.validate().map_err(Error::from_core)?;
-        Ok((scenario, settings))
+        Ok(settings)
+    }
+}
+
+impl UgvSection {
+    /// The UGV's path (segments finite, then the core's checks).
+    fn path(&self) -> Result<Path, Error> {
+        let mut segments = Vec::with_capacity(self.path.len());
+        for (i, s) in self.path.iter().enumerate() {
+            segments.push(match *s {
+                SegmentEntry::Straight { length_m } => Segment::Straight {
+                    length: finite_indexed("length_m", i, length_m)?,
+                },
+                SegmentEntry::Arc {
+                    radius_m,
+                    angle_deg,
+                } => Segment::Arc {
+                    radius: finite_indexed("radius_m", i, radius_m)?,
+                    angle: finite_indexed("angle_deg", i, angle_deg)? * DEG,
+                },
+            });
+        }
+        Path::new(
+            &segments,
+            [
+                finite("ugv.start_north_m", self.start_north_m)?,
+                finite("ugv.start_east_m", self.start_east_m)?,
+            ],
+            finite("ugv.heading_deg", self.heading_deg)? * DEG,
+            self.curvature_transition_m,
+        )
+        .map_err(|e| self.path_error(e))
     }
 
     fn path_error(&self, e: PathError) -> Error {
@@ -434,7 +496,7 @@ impl ScenarioFile {
                 Error::input("ugv.path", n as f64, "at most 32 segments")
             }
             PathError::InvalidSegment { index } => {
-                let (key, value) = match self.ugv.path.get(index) {
+                let (key, value) = match self.path.get(index) {
                     Some(SegmentEntry::Straight { length_m }) => ("length_m", *length_m),
                     Some(SegmentEntry::Arc {
                         radius_m,
@@ -456,7 +518,7 @@ impl ScenarioFile {
             }
             PathError::InvalidTransition { index } => Error::Input {
                 field: "ugv.curvature_transition_m".to_string(),
-                value: self.ugv.curvature_transition_m,
+                value: self.curvature_transition_m,
                 allowed: format!("a finite number >= 0 and no longer than segment {index}"),
             },
             PathError::InvalidStart => {

@@ -1,110 +1,244 @@
-//! The run summary: a JSON object (documented in README.md) and the human
-//! text the CLI prints.
+//! The run summary ([`Summary`]): one definition, serde-derived, whose field
+//! names are the keys of `--summary-json` and of the log's `rdv.run`
+//! metadata; the reader parses it back into the same type (keys documented
+//! in docs/cli.md).
 
-#[cfg(feature = "certify")]
-use crate::certify::Certificate;
-#[cfg(feature = "certify")]
-use crate::polish::{PolishReport, PolishStatus};
-use crate::run::Solution;
+use crate::solve::Solution;
 use rdv_core::constraints::CONSTRAINTS;
-use rdv_core::pronto::Status;
-use serde_json::{json, Map, Value};
+use rdv_core::pronto::record::serde_support::nullable;
+use rdv_core::pronto::{Status, Workspace};
+use serde::{Deserialize, Serialize};
+#[cfg(feature = "certify")]
+use serde_json::json;
+use serde_json::Value;
+use std::collections::BTreeMap;
 
 /// Whether a status counts as converged.
 pub fn converged(status: &Status) -> bool {
     matches!(status, Status::Converged)
 }
 
-/// The summary JSON of a solution. With `include_timing = false` the
-/// wall-clock solve time is omitted (for byte-identical logs).
-pub fn summary_json(sol: &Solution, include_timing: bool) -> Value {
-    let o = &sol.outcome;
-    let mut max_violation = Map::new();
-    let mut active_fraction = Map::new();
-    let mut violations = Vec::new();
-    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
-        max_violation.insert(
-            info.name.to_string(),
-            json!(finite_or_null(st.worst_violation)),
-        );
-        let frac = if st.applicable_knots > 0 {
-            st.active_knots as f64 / st.applicable_knots as f64
-        } else {
-            0.0
-        };
-        active_fraction.insert(info.name.to_string(), json!(frac));
-        if st.violated_knots > 0 {
-            violations.push(json!({
-                "constraint": info.name,
-                "unit": info.unit,
-                "worst": finite_or_null(st.worst_violation),
-                "worst_time_s": sol.problem.time(st.worst_knot),
-                "knots": st.violated_knots,
-                "first_time_s": sol.problem.time(st.first_violated),
-                "last_time_s": sol.problem.time(st.last_violated),
-            }));
-        }
-    }
-    let errors = sol.rendezvous.map(|r| {
-        json!({
-            "e_x_m": r.e_x,
-            "e_y_m": r.e_y,
-            "e_chi_deg": r.e_chi.to_degrees(),
-            "e_v_mps": r.e_v,
-        })
-    });
-    let mut v = json!({
-        "scenario": sol.scenario.name,
-        "kaggr": sol.k_aggr,
-        "status": o.status.name(),
-        "status_detail": format!("{:?}", o.status),
-        "converged": converged(&o.status),
-        "iterations": o.iterations,
-        "feasibility_iterations": o.feasibility_iterations,
-        "stages": o.stages,
-        "cost": finite_or_null(sol.cost()),
-        "barrier": finite_or_null(o.barrier),
-        "newton_decrement": finite_or_null(o.decrement),
-        "rendezvous_time_s": sol.rendezvous.map(|r| r.time),
-        "predicted_rendezvous_time_s": sol.problem.descent.rendezvous_time,
-        "errors_at_rendezvous": errors,
-        "max_violation": max_violation,
-        "active_fraction": active_fraction,
-        "violations": violations,
-        "dynamics_gap": finite_or_null(sol.dynamics_gap),
-        "dt_s": sol.problem.dt,
-        "knots": sol.t.len(),
-        "workspace_bytes": sol.t.len() * rdv_core::pronto::Workspace::bytes_per_knot(),
-        "horizon_s": sol.t.last().copied().unwrap_or(0.0),
-    });
-    if let Some(m) = v.as_object_mut() {
-        if include_timing {
-            m.insert("solve_time_s".to_string(), json!(sol.solve_time));
-            m.insert("threads".to_string(), json!(sol.threads));
-        }
-        #[cfg(feature = "certify")]
-        if let Some(p) = &sol.polish {
-            m.insert("pronto_cost".to_string(), json!(finite_or_null(o.cost)));
-            m.insert("polish".to_string(), timed(json!(p), include_timing));
-        }
-        #[cfg(feature = "certify")]
-        if let Some(c) = &sol.certificate {
-            m.insert("certificate".to_string(), timed(json!(c), include_timing));
-        }
-        #[cfg(feature = "certify")]
-        if let Some(c) = &sol.certificate_relaxed {
-            m.insert(
-                "certificate_relaxed".to_string(),
-                timed(json!(c), include_timing),
-            );
-        }
-    }
-    v
+/// Whether a summary carries the run's wall-clock fields: a log leaves
+/// them out, so that identical runs give identical files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Timing {
+    /// With `solve_time_s`, `threads` and the offline tools' `time_s`.
+    Include,
+    /// Without them.
+    Exclude,
 }
 
+/// The errors at the rendezvous (model.md §7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RendezvousErrors {
+    /// `e_x` \[m\].
+    #[serde(with = "nullable")]
+    pub e_x_m: f64,
+    /// `e_y` \[m\].
+    #[serde(with = "nullable")]
+    pub e_y_m: f64,
+    /// `e_chi` \[deg\].
+    #[serde(with = "nullable")]
+    pub e_chi_deg: f64,
+    /// `e_v` \[m/s\].
+    #[serde(with = "nullable")]
+    pub e_v_mps: f64,
+}
+
+/// One violated constraint: how badly, where, how often.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ViolationEntry {
+    /// Constraint name.
+    pub constraint: String,
+    /// Unit of `worst`.
+    pub unit: String,
+    /// Worst violation in that unit (`null` if not finite).
+    pub worst: Option<f64>,
+    /// Time of the worst violation \[s\].
+    pub worst_time_s: f64,
+    /// Knots where it is violated.
+    pub knots: usize,
+    /// First time it is violated \[s\].
+    pub first_time_s: f64,
+    /// Last time it is violated \[s\].
+    pub last_time_s: f64,
+}
+
+/// The run summary of a solution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Aggressiveness index.
+    pub kaggr: f64,
+    /// Status name (`converged`, `iteration_limit`, ...).
+    pub status: String,
+    /// The status with its detail (where a failure happened).
+    pub status_detail: String,
+    /// Whether it converged.
+    pub converged: bool,
+    /// Newton iterations, both phases.
+    pub iterations: usize,
+    /// Of which in the feasibility phase.
+    pub feasibility_iterations: usize,
+    /// Barrier stages entered.
+    pub stages: usize,
+    /// Objective of model.md §6 (after a polish: the polished one).
+    pub cost: Option<f64>,
+    /// Barrier terms.
+    pub barrier: Option<f64>,
+    /// Last Newton decrement.
+    pub newton_decrement: Option<f64>,
+    /// Rendezvous time after `t_m` \[s\], if the UAV landed.
+    pub rendezvous_time_s: Option<f64>,
+    /// `T_r,d` of model.md §7 \[s\].
+    pub predicted_rendezvous_time_s: f64,
+    /// The errors at the rendezvous.
+    pub errors_at_rendezvous: Option<RendezvousErrors>,
+    /// Constraint name -> worst violation in its physical unit (0: satisfied).
+    pub max_violation: BTreeMap<String, Option<f64>>,
+    /// Constraint name -> fraction of its knots within 1e-3 (scaled) of the bound.
+    pub active_fraction: BTreeMap<String, f64>,
+    /// Every violated constraint.
+    pub violations: Vec<ViolationEntry>,
+    /// `max |x_{k+1} - F(x_k, u_k)|` of the trajectory.
+    pub dynamics_gap: Option<f64>,
+    /// Time step \[s\].
+    pub dt_s: f64,
+    /// Knots.
+    pub knots: usize,
+    /// The solver's workspace for this grid \[B\].
+    pub workspace_bytes: usize,
+    /// Time of the last knot \[s\].
+    pub horizon_s: f64,
+    /// Wall-clock solve time \[s\] (not in logs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solve_time_s: Option<f64>,
+    /// Threads of the solver's per-knot work (not in logs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
+    /// PRONTO's own cost, after a polish.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pronto_cost: Option<Value>,
+    /// The polish report.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polish: Option<Value>,
+    /// The optimality certificate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Value>,
+    /// The certificate against the problem with the forced bounds moved.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate_relaxed: Option<Value>,
+}
+
+fn finite_or_null(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+impl Summary {
+    /// The summary of a solution.
+    pub fn of(sol: &Solution, timing: Timing) -> Self {
+        let o = &sol.outcome;
+        let mut max_violation = BTreeMap::new();
+        let mut active_fraction = BTreeMap::new();
+        let mut violations = Vec::new();
+        let time = |k| sol.problem.time(k);
+        for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
+            let name = info.name.to_string();
+            max_violation.insert(name.clone(), finite_or_null(st.worst_violation));
+            let frac = if st.applicable_knots > 0 {
+                st.active_knots as f64 / st.applicable_knots as f64
+            } else {
+                0.0
+            };
+            active_fraction.insert(name.clone(), frac);
+            if st.violated_knots > 0 {
+                violations.push(ViolationEntry {
+                    constraint: name,
+                    unit: info.unit.to_string(),
+                    worst: finite_or_null(st.worst_violation),
+                    worst_time_s: time(st.worst_knot),
+                    knots: st.violated_knots,
+                    first_time_s: time(st.first_violated),
+                    last_time_s: time(st.last_violated),
+                });
+            }
+        }
+        let include = timing == Timing::Include;
+        let s = Self {
+            scenario: sol.scenario.name.clone(),
+            kaggr: sol.k_aggr,
+            status: o.status.name().to_string(),
+            status_detail: format!("{:?}", o.status),
+            converged: converged(&o.status),
+            iterations: o.iterations,
+            feasibility_iterations: o.feasibility_iterations,
+            stages: o.stages,
+            cost: finite_or_null(sol.cost()),
+            barrier: finite_or_null(o.barrier),
+            newton_decrement: finite_or_null(o.decrement),
+            rendezvous_time_s: sol.rendezvous.map(|r| r.time),
+            predicted_rendezvous_time_s: sol.problem.descent.rendezvous_time,
+            errors_at_rendezvous: sol.rendezvous.map(|r| RendezvousErrors {
+                e_x_m: r.e_x,
+                e_y_m: r.e_y,
+                e_chi_deg: r.e_chi.to_degrees(),
+                e_v_mps: r.e_v,
+            }),
+            max_violation,
+            active_fraction,
+            violations,
+            dynamics_gap: finite_or_null(sol.dynamics_gap),
+            dt_s: sol.problem.dt,
+            knots: sol.t.len(),
+            workspace_bytes: sol.t.len() * Workspace::bytes_per_knot(),
+            horizon_s: sol.t.last().copied().unwrap_or(0.0),
+            solve_time_s: include.then_some(sol.solve_time),
+            threads: include.then_some(sol.threads),
+            pronto_cost: None,
+            polish: None,
+            certificate: None,
+            certificate_relaxed: None,
+        };
+        #[cfg(feature = "certify")]
+        let s = summarise(sol, s, timing);
+        s
+    }
+
+    /// The summary as a JSON value, its keys in order.
+    pub fn to_value(&self) -> Value {
+        serde_json::to_value(self).unwrap_or(Value::Null)
+    }
+}
+
+/// The summary JSON of a solution (keys in order, as logged and written).
+pub fn summary_json(sol: &Solution, timing: Timing) -> Value {
+    Summary::of(sol, timing).to_value()
+}
+
+/// The offline tools' parts of a solution's summary.
 #[cfg(feature = "certify")]
+fn summarise(sol: &Solution, mut s: Summary, timing: Timing) -> Summary {
+    if let Some(p) = &sol.polish {
+        s.pronto_cost = Some(json!(sol
+            .outcome
+            .cost
+            .is_finite()
+            .then_some(sol.outcome.cost)));
+        s.polish = Some(timed(json!(p), timing));
+    }
+    s.certificate = sol.certificate.as_ref().map(|c| timed(json!(c), timing));
+    s.certificate_relaxed = sol
+        .certificate_relaxed
+        .as_ref()
+        .map(|c| timed(json!(c), timing));
+    s
+}
+
 /// `v` without its `time_s` fields when timing is excluded (byte-identical logs).
-fn timed(mut v: Value, include_timing: bool) -> Value {
+#[cfg(feature = "certify")]
+fn timed(mut v: Value, timing: Timing) -> Value {
     fn strip(v: &mut Value) {
         match v {
             Value::Object(m) => {
@@ -115,217 +249,8 @@ fn timed(mut v: Value, include_timing: bool) -> Value {
             _ => {}
         }
     }
-    if !include_timing {
+    if timing == Timing::Exclude {
         strip(&mut v);
     }
     v
-}
-
-fn finite_or_null(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
-}
-
-/// The human summary printed after a solve.
-pub fn human_summary(sol: &Solution) -> String {
-    use std::fmt::Write;
-    let o = &sol.outcome;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "scenario        {} (k_aggr = {})",
-        sol.scenario.name, sol.k_aggr
-    );
-    let _ = writeln!(s, "status          {} ({:?})", o.status.name(), o.status);
-    let _ = writeln!(
-        s,
-        "iterations      {} ({} feasibility), {} barrier stages",
-        o.iterations, o.feasibility_iterations, o.stages
-    );
-    let _ = writeln!(
-        s,
-        "solve time      {:.3} s ({} thread{})",
-        sol.solve_time,
-        sol.threads,
-        if sol.threads == 1 { "" } else { "s" }
-    );
-    let _ = writeln!(
-        s,
-        "cost            {:.6} (barrier {:.3e}, decrement {:.2e})",
-        o.cost, o.barrier, o.decrement
-    );
-    let _ = writeln!(
-        s,
-        "grid            {} knots, dt = {} s",
-        sol.t.len(),
-        sol.problem.dt
-    );
-    let _ = writeln!(
-        s,
-        "predicted T_r,d {:.3} s after t_m",
-        sol.problem.descent.rendezvous_time
-    );
-    match sol.rendezvous {
-        Some(r) => {
-            let _ = writeln!(s, "rendezvous      {:.3} s after t_m", r.time);
-            let _ = writeln!(
-                s,
-                "  errors        e_x {:.3} m, e_y {:.3} m, e_chi {:.3} deg, e_v {:.3} m/s",
-                r.e_x,
-                r.e_y,
-                r.e_chi.to_degrees(),
-                r.e_v
-            );
-        }
-        None => {
-            let _ = writeln!(s, "rendezvous      none within the horizon");
-        }
-    }
-    let dt = sol.problem.dt;
-    let mut any_active = false;
-    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
-        if st.active_knots > 0 {
-            if !any_active {
-                let _ = writeln!(s, "active constraints (within 0.1 % of range)");
-                any_active = true;
-            }
-            let _ = writeln!(
-                s,
-                "  {:22} {:7.1} s",
-                info.name,
-                st.active_knots as f64 * dt
-            );
-        }
-    }
-    let mut any_violated = false;
-    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
-        if st.violated_knots > 0 {
-            if !any_violated {
-                let _ = writeln!(s, "violated constraints");
-                any_violated = true;
-            }
-            let _ = writeln!(
-                s,
-                "  {:22} worst {:.4} {} at t = {:.1} s, on {} knots in [{:.1}, {:.1}] s",
-                info.name,
-                st.worst_violation,
-                info.unit,
-                sol.problem.time(st.worst_knot),
-                st.violated_knots,
-                sol.problem.time(st.first_violated),
-                sol.problem.time(st.last_violated)
-            );
-        }
-    }
-    if !any_violated {
-        let _ = writeln!(s, "violated constraints: none");
-    }
-    #[cfg(feature = "certify")]
-    {
-        if let Some(p) = &sol.polish {
-            s.push_str(&polish_text(p));
-        }
-        for c in [&sol.certificate, &sol.certificate_relaxed]
-            .into_iter()
-            .flatten()
-        {
-            s.push_str(&certificate_text(c));
-        }
-    }
-    s
-}
-
-#[cfg(feature = "certify")]
-/// The human text of a polish report.
-pub fn polish_text(p: &PolishReport) -> String {
-    let status = match &p.status {
-        PolishStatus::QpFailed(why) => format!("QP failed: {why}"),
-        other => other.name().to_string(),
-    };
-    let tr = |v: Option<f64>| {
-        v.map(|t| format!("{t:.3} s"))
-            .unwrap_or_else(|| "none".into())
-    };
-    let moved: Vec<String> = p
-        .moved_bounds
-        .iter()
-        .map(|m| {
-            format!(
-                "{} in [{:.2}, {:.2}] s",
-                m.constraint, m.first_time_s, m.last_time_s
-            )
-        })
-        .collect();
-    let moved = if moved.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "  bounds moved  where the initial state forces a violation: {}\n",
-            moved.join(", ")
-        )
-    };
-    moved
-        + &format!(
-        "polish          {status}, {} SQP iterations, {:.2} s\n  cost          {:.9} -> {:.9} ({:+.4} %)\n  rendezvous    {} -> {}\n",
-        p.iterations.len(),
-        p.time_s,
-        p.cost_before,
-        p.cost_after,
-        100.0 * p.cost_change,
-        tr(p.rendezvous_before_s),
-        tr(p.rendezvous_after_s)
-    )
-}
-
-#[cfg(feature = "certify")]
-/// The human text of a certificate.
-pub fn certificate_text(c: &Certificate) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "certificate     {} ({:.2} s)",
-        c.verdict.describe(),
-        c.time_s
-    );
-    let _ = writeln!(
-        s,
-        "  feasibility   dynamics gap {:.2e}, {} constraints violated",
-        c.dynamics_gap,
-        c.violations.len()
-    );
-    if let Some(st) = &c.stationarity {
-        let _ = writeln!(
-            s,
-            "  stationarity  residual {:.2e} ({:.2e} relative, largest at {}), {} active ({} strongly), complementarity {:.1e}",
-            st.residual, st.relative, st.worst_variable, st.active, st.strongly_active, st.complementarity
-        );
-    }
-    if let Some(so) = &c.second_order {
-        match &so.inertia {
-            Some(i) => {
-                let _ = writeln!(
-                    s,
-                    "  second order  KKT inertia ({}, {}, {}), expected ({}, {}, 0), delta {:.0e}: {}",
-                    i.positive,
-                    i.negative,
-                    i.zero,
-                    so.expected.positive,
-                    so.expected.negative,
-                    so.delta,
-                    if so.passed { "reduced Hessian positive definite" } else { "failed" }
-                );
-            }
-            None => {
-                let _ = writeln!(
-                    s,
-                    "  second order  not made: {}",
-                    so.detail.as_deref().unwrap_or("-")
-                );
-            }
-        }
-    }
-    for r in &c.reasons {
-        let _ = writeln!(s, "  - {r}");
-    }
-    s
 }

@@ -4,11 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use rdv_cli::certify::{certify, inertia, CertifyOptions, Inertia, Verdict};
+use rdv_cli::certify::{certify, CertifyOptions, Inertia, Verdict};
+use rdv_cli::inertia::{inertia, InertiaError};
 use rdv_cli::nlp::{Entry, Nlp, Trajectory};
+use rdv_cli::overrides::{Caller, Overrides};
 use rdv_cli::polish::{PolishOptions, PolishStatus};
-use rdv_cli::run::{solve_scenario, Overrides, Solution};
 use rdv_cli::scenario_file::ScenarioFile;
+use rdv_cli::solve::{solve_scenario, Solution};
 use rdv_core::model::{input, NU, NX, NXU};
 use rdv_core::problem::Problem;
 use rdv_core::rk4::{step, Input, State};
@@ -197,7 +199,8 @@ fn inertia_of_small_matrices_with_known_inertia() {
     // is met, and no inertia is claimed
     let singular = [vec![1.0, 1.0], vec![1.0, 1.0]];
     let err = inertia(2, &upper_of(&singular), 1e-12).unwrap_err();
-    assert!(err.contains("broke down"), "{err}");
+    assert!(matches!(err, InertiaError::BrokeDown(_)), "{err}");
+    assert!(err.to_string().contains("broke down"), "{err}");
     // a pivot within the zero tolerance (of the equilibrated matrix) counts
     // as zero: eigenvalues about 2 and 5e-16
     assert_eq!(
@@ -262,8 +265,16 @@ fn inertia_agrees_with_eigenvalues_on_random_matrices() {
 }
 
 fn straight(k: f64) -> Solution {
-    let file = ScenarioFile::builtin("straight").unwrap();
-    solve_scenario(&file, "", k, &Overrides::default(), &mut |_| {}).unwrap()
+    let (file, _) = ScenarioFile::builtin("straight").unwrap();
+    solve_scenario(
+        &file,
+        "",
+        k,
+        &Overrides::default(),
+        Caller::CommandLine,
+        &mut |_| {},
+    )
+    .unwrap()
 }
 
 #[test]
@@ -354,8 +365,16 @@ fn polished_straight_is_certified_and_perturbations_are_not() {
 
 #[test]
 fn turn90_is_reported_infeasible_where_its_start_forces_it() {
-    let file = ScenarioFile::builtin("turn90").unwrap();
-    let mut sol = solve_scenario(&file, "", 0.5, &Overrides::default(), &mut |_| {}).unwrap();
+    let (file, _) = ScenarioFile::builtin("turn90").unwrap();
+    let mut sol = solve_scenario(
+        &file,
+        "",
+        0.5,
+        &Overrides::default(),
+        Caller::CommandLine,
+        &mut |_| {},
+    )
+    .unwrap();
     let cert = sol.certify(&CertifyOptions::default()).clone();
     assert_eq!(cert.verdict, Verdict::Infeasible);
     assert_eq!(cert.violations.len(), 1, "{:?}", cert.violations);
@@ -418,8 +437,8 @@ fn polish_moves_only_the_forced_bounds_and_improves_on_pronto() {
     assert_eq!(outcome.status, rdv_core::pronto::Status::Converged);
     let kn = ws.knots();
     let t = Trajectory {
-        x: kn.iter().map(|k| k.x).collect(),
-        u: kn.iter().take(p.steps).map(|k| k.u).collect(),
+        x: kn.iter().map(|k| k.plan.x).collect(),
+        u: kn.iter().take(p.steps).map(|k| k.plan.u).collect(),
     };
     let (polished, report) = rdv_cli::polish::polish(&p, &t, &PolishOptions::default());
     assert_eq!(report.moved_bounds.len(), 1, "{report:?}");

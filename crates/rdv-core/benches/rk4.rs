@@ -1,6 +1,6 @@
 //! The per-knot work of one PRONTO iteration at a point in the turn of
 //! turn90 where the curvature blends: one RK4 step of the error dynamics
-//! (value only, with Jacobians, with the costate-weighted Hessian, SPEC 9),
+//! (value only, with Jacobians, with the costate-weighted Hessian, solver.md),
 //! and the knot's cost derivatives (first-order and exact).
 #![allow(missing_docs)]
 

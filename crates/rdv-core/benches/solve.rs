@@ -1,4 +1,4 @@
-//! Full solves from SPEC 8's initial trajectory: straight, k_aggr 0, 0.5, 1
+//! Full solves from model.md §8's initial trajectory: straight, k_aggr 0, 0.5, 1
 //! at dt 0.1 and 0.05 (turn90 k_aggr 0.5 at both too with
 //! `RDV_BENCH_TURN90=1`: 15 to 40 s a solve); and a warm-started replan
 //! against the cold solve of the same problem (receding horizon: one second
@@ -54,7 +54,8 @@ fn solve_into(
     solve(p, settings, &mut ws, &mut Clock(Instant::now(), pool)).iterations
 }
 
-fn bench(c: &mut Criterion) {
+/// Cold solves of the paper's scenarios on one thread and two.
+fn bench_solves(c: &mut Criterion) {
     let settings = Settings::default();
     // one thread: the calling one, as the trait's default
     let (one, two) = (Pool::new(1).unwrap(), Pool::new(2).unwrap());
@@ -99,8 +100,13 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+}
 
-    // one PRONTO iteration, as the solver's own clock sees it in a solve
+/// One PRONTO iteration, as the solver's own clock sees it in a solve.
+fn bench_iteration(c: &mut Criterion) {
+    let settings = Settings::default();
+    let (one, two) = (Pool::new(1).unwrap(), Pool::new(2).unwrap());
+    let mut log = vec![IterationRecord::default(); 4000];
     let mut g = c.benchmark_group("iteration");
     g.sample_size(10);
     // criterion sizes its runs by the time reported, a fraction of each solve's
@@ -127,11 +133,16 @@ fn bench(c: &mut Criterion) {
         }
     }
     g.finish();
+}
 
-    // replanning: the cold solve of the advanced problem against a warm
-    // start from the shifted plan, after a small disturbance (the shifted
-    // plan stays feasible), a large one (repaired on a window) and a wind
-    // change (the plan's inputs retrimmed; the same wind leaves them be)
+/// Replanning: the cold solve of the advanced problem against a warm start
+/// from the shifted plan, after a small disturbance (the shifted plan stays
+/// feasible), a large one (repaired on a window) and a wind change (the
+/// plan's inputs retrimmed; the same wind leaves them be).
+fn bench_replans(c: &mut Criterion) {
+    let settings = Settings::default();
+    let one = Pool::new(1).unwrap();
+    let mut log = vec![IterationRecord::default(); 4000];
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
     let mut plan = vec![Knot::default(); p.knots()];
     solve_into(&p, &settings, &mut plan, &mut log, &one);
@@ -145,7 +156,7 @@ fn bench(c: &mut Criterion) {
         ("replan_large", 2.0, 1.0, 0.0),
         ("replan_wind", 0.0, 0.0, 1.0),
     ] {
-        let mut x = plan[ahead].x;
+        let mut x = plan[ahead].plan.x;
         x[state::EZ] -= higher;
         x[state::EV] -= slower;
         let mut p2 = p.advance(ahead, &x).unwrap();
@@ -198,5 +209,5 @@ fn last_stage_iteration(log: &[IterationRecord], eps_final: f64) -> f64 {
     times.iter().sum::<f64>() / times.len() as f64
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench_solves, bench_iteration, bench_replans);
 criterion_main!(benches);

@@ -3,7 +3,7 @@
 //! Every model formula in this crate is written once, generic over [`Scalar`],
 //! and evaluated with `f64` (values), [`Dual`] (value and gradient) or
 //! [`Dual2`] (value, gradient and Hessian). The derivatives are exact to
-//! round-off (SPEC 9 requires exact first and second derivatives); no finite
+//! round-off (solver.md requires exact first and second derivatives); no finite
 //! differences are used in the product.
 
 use core::ops::{Add, Div, Mul, Neg, Sub};

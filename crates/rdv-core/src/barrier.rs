@@ -1,4 +1,4 @@
-//! The relaxed logarithmic barrier of Hauser and Saccon (SPEC 9, step 6)
+//! The relaxed logarithmic barrier of Hauser and Saccon (solver.md §2)
 //! and the margin reshaping for strongly non-convex constraints.
 
 use crate::ad::Scalar;
@@ -79,7 +79,7 @@ pub fn relaxed_log_slopes(z: f64, delta: f64) -> (f64, f64) {
 }
 
 /// Reshapes a margin `z = -c`: `tanh(kappa z) / kappa` for `z > 0` and `z`
-/// itself otherwise (SPEC 9, step 6). The division by `kappa` keeps the slope 1
+/// itself otherwise (solver.md §2). The division by `kappa` keeps the slope 1
 /// at the bound, so near the bound the barrier is unchanged while deep inside
 /// the feasible set its pull is bounded. Continuous to second order at 0
 /// (`tanh''(0) = 0`).

@@ -1,4 +1,4 @@
-//! The ten constraints of SPEC 5 as 17 scaled scalar constraints
+//! The ten constraints of model.md §5 as 17 scaled scalar constraints
 //! `c_j(x, u) <= 0` (two-sided bounds split in two), each scaled so that
 //! `-1` means "a full range away from the bound", with names, physical
 //! values and violations in physical units.
@@ -15,14 +15,14 @@ pub const NC: usize = 17;
 pub struct ConstraintInfo {
     /// Name, e.g. `airspeed_max`.
     pub name: &'static str,
-    /// The SPEC 5 constraint it belongs to (1..=10).
+    /// The model.md §5 constraint it belongs to (1..=10).
     pub spec: u8,
     /// Physical unit of its violation.
     pub unit: &'static str,
     /// Whether it involves an input: applied at knots `0..N-1`; otherwise at
-    /// knots `1..N` (the initial state is given; SPEC 5).
+    /// knots `1..N` (the initial state is given; model.md §5).
     pub involves_input: bool,
-    /// Whether the barrier reshapes its margin with `tanh` (SPEC 9, step 6):
+    /// Whether the barrier reshapes its margin with `tanh` (solver.md §2):
     /// set for the strongly non-convex docking constraint.
     pub reshape: bool,
     /// The stacked `(x, u)` coordinates it depends on, as a bit mask (bit
@@ -45,7 +45,7 @@ const fn on(coordinates: &[usize]) -> u32 {
 
 const U: usize = NX;
 /// What the airspeed depends on: ground speed, flight path and course (the
-/// wind triangle, SPEC 2), the course through the UGV heading `chi_G(s_G)`.
+/// wind triangle, model.md §2), the course through the UGV heading `chi_G(s_G)`.
 const AIRSPEED: &[usize] = &[state::EV, state::EGAMMA, state::ECHI, state::VG, state::SG];
 const LOAD_FACTOR: &[usize] = &[
     state::EV,
@@ -108,7 +108,7 @@ pub const CONSTRAINTS: [ConstraintInfo; NC] = [
     },
 ];
 
-/// Physical quantities that the constraints bound (SPEC 5).
+/// Physical quantities that the constraints bound (model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Quantities<S> {
     /// Airspeed `v_a` \[m/s\].
@@ -119,7 +119,7 @@ pub struct Quantities<S> {
     pub crab: S,
     /// UGV lateral acceleration `v_G^2 sigma(s_G)` \[m/s^2\].
     pub ugv_lateral_accel: S,
-    /// Docking ratio `r = sum (e_i / ebar_i)^2` \[-\] (SPEC 5, constraint 10).
+    /// Docking ratio `r = sum (e_i / ebar_i)^2` \[-\] (model.md §5, constraint 10).
     pub docking_ratio: S,
 }
 
@@ -153,7 +153,7 @@ fn two_sided<S: Scalar>(q: S, lo: f64, hi: f64) -> (S, S) {
     ((-q + lo) * r, (q - hi) * r)
 }
 
-/// The 17 scaled constraints `c_j(x, u) <= 0` (SPEC 5), in the order of [`CONSTRAINTS`].
+/// The 17 scaled constraints `c_j(x, u) <= 0` (model.md §5), in the order of [`CONSTRAINTS`].
 pub fn scaled<S: Scalar>(model: &Model, lim: &Limits, x: &[S; NX], u: &[S; NU]) -> [S; NC] {
     let q = quantities(model, lim, x, u);
     let (va0, va1) = two_sided(q.airspeed, lim.airspeed_min, lim.airspeed_max);

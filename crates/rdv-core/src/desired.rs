@@ -1,5 +1,5 @@
 //! Trims, the aggressiveness index and the desired curve `(x_d(t), u_d(t))`
-//! of SPEC 7.
+//! of model.md §7.
 
 use crate::model::{state, Model, NU, NX};
 use crate::params::Uav;
@@ -7,7 +7,7 @@ use crate::wind::air_data;
 
 /// Thrust \[N\] and lift coefficient \[-\] that hold airspeed `airspeed` \[m/s\]
 /// on a straight, wings-level path at air-mass flight path angle `gamma` \[rad\]
-/// (`gamma = 0`: level flight, SPEC 7): `L = m g cos(gamma)`, `T = D + m g sin(gamma)`.
+/// (`gamma = 0`: level flight, model.md §7): `L = m g cos(gamma)`, `T = D + m g sin(gamma)`.
 pub fn trim(uav: &Uav, airspeed: f64, gamma: f64) -> (f64, f64) {
     let q = 0.5 * uav.air_density * airspeed * airspeed * uav.wing_area;
     let w = uav.mass * uav.gravity;
@@ -17,14 +17,14 @@ pub fn trim(uav: &Uav, airspeed: f64, gamma: f64) -> (f64, f64) {
 }
 
 /// Steepest trimmed glide at airspeed `airspeed` \[m/s\] with zero thrust,
-/// in the small-angle form of SPEC 7: `gamma_1 = -D/L` at level-flight lift \[rad\].
+/// in the small-angle form of model.md §7: `gamma_1 = -D/L` at level-flight lift \[rad\].
 pub fn glide_angle(uav: &Uav, airspeed: f64) -> f64 {
     let q = 0.5 * uav.air_density * airspeed * airspeed * uav.wing_area;
     let cl = uav.mass * uav.gravity / q;
     -(q / (uav.mass * uav.gravity)) * (uav.drag_zero_lift + uav.drag_induced * cl * cl)
 }
 
-/// Inputs that define a descent (SPEC 7).
+/// Inputs that define a descent (model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DescentSpec {
     /// Aggressiveness index `k_aggr` in [0, 1].
@@ -43,7 +43,7 @@ pub struct DescentSpec {
     pub airspeed_max: f64,
 }
 
-/// The descent that the aggressiveness index selects (SPEC 7).
+/// The descent that the aggressiveness index selects (model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Descent {
     /// The inputs it was made from.
@@ -63,7 +63,7 @@ pub struct Descent {
 }
 
 impl Descent {
-    /// Builds the descent for `spec` with the UAV `uav` (SPEC 7).
+    /// Builds the descent for `spec` with the UAV `uav` (model.md §7).
     pub fn new(uav: &Uav, spec: DescentSpec) -> Self {
         let gamma_0 = libm::asin(spec.z0 / spec.s_f);
         let gamma_1 = glide_angle(uav, spec.airspeed_max);
@@ -125,7 +125,7 @@ impl Descent {
     }
 }
 
-/// The desired state and input at time `t` \[s\] (SPEC 7): zero errors, the
+/// The desired state and input at time `t` \[s\] (model.md §7): zero errors, the
 /// desired speed and height, and the level-flight trim at the desired airspeed.
 pub fn desired(model: &Model, descent: &Descent, t: f64) -> ([f64; NX], [f64; NU]) {
     let (v_d, ez_d) = descent.speed_height(t);

@@ -1,4 +1,4 @@
-//! The initial trajectory of SPEC 8: the UAV flies straight and level at
+//! The initial trajectory of model.md §8: the UAV flies straight and level at
 //! its initial height, course and ground speed; the UGV drives its path at
 //! constant speed; rolled out through the discretised error dynamics, so it
 //! is an exact trajectory of the problem the solver sees.
@@ -8,7 +8,7 @@ use crate::model::{input, Model, UavState, UgvState, NU};
 use crate::rk4::{step, Input, State};
 use crate::wind::air_data;
 
-/// The constant inputs of the initial trajectory (SPEC 8): level trim at the
+/// The constant inputs of the initial trajectory (model.md §8): level trim at the
 /// UAV's airspeed, zero roll rate and zero UGV acceleration.
 pub fn initial_inputs(model: &Model, uav: &UavState) -> Input {
     let air = air_data(uav.speed, uav.course, 0.0, &model.wind);

@@ -1,5 +1,5 @@
-//! Vehicle models: the coupled UAV/UGV error dynamics of SPEC 4 (the model
-//! the solver uses), the inertial UAV (SPEC 2) and UGV (SPEC 3) models it is
+//! Vehicle models: the coupled UAV/UGV error dynamics of model.md §4 (the model
+//! the solver uses), the inertial UAV (model.md §2) and UGV (model.md §3) models it is
 //! tested against, and the maps between the two coordinate sets.
 
 use crate::ad::{Kernel, Scalar};
@@ -7,14 +7,14 @@ use crate::params::Uav;
 use crate::path::Path;
 use crate::wind::{air_data, airspeed_and_crab_cos, AirData, Wind};
 
-/// Number of states `n` (SPEC 4).
+/// Number of states `n` (model.md §4).
 pub const NX: usize = 9;
-/// Number of inputs `m` (SPEC 4).
+/// Number of inputs `m` (model.md §4).
 pub const NU: usize = 4;
 /// Number of states and inputs together.
 pub const NXU: usize = NX + NU;
 
-/// State indices, in the order of SPEC 4 (used everywhere: code, files, Python).
+/// State indices, in the order of model.md §4 (used everywhere: code, files, Python).
 pub mod state {
     /// Longitudinal error `e_x` \[m\] (along the UGV velocity).
     pub const EX: usize = 0;
@@ -42,7 +42,7 @@ pub mod state {
     pub const UNITS: [&str; super::NX] = ["m", "m", "m", "m/s", "rad", "rad", "rad", "m/s", "m"];
 }
 
-/// Input indices, in the order of SPEC 4.
+/// Input indices, in the order of model.md §4.
 pub mod input {
     /// Thrust `u1` \[N\].
     pub const THRUST: usize = 0;
@@ -69,7 +69,7 @@ pub struct Model {
     pub path: Path,
 }
 
-/// Lift and drag \[N\] at airspeed `airspeed` \[m/s\] and lift coefficient `cl` (SPEC 2).
+/// Lift and drag \[N\] at airspeed `airspeed` \[m/s\] and lift coefficient `cl` (model.md §2).
 pub fn lift_drag<S: Scalar>(uav: &Uav, airspeed: S, cl: S) -> (S, S) {
     let qs = airspeed.sq() * (0.5 * uav.air_density * uav.wing_area);
     let lift = qs * cl;
@@ -77,7 +77,7 @@ pub fn lift_drag<S: Scalar>(uav: &Uav, airspeed: S, cl: S) -> (S, S) {
     (lift, drag)
 }
 
-/// Point-mass UAV accelerations (SPEC 2) of the inertial model:
+/// Point-mass UAV accelerations (model.md §2) of the inertial model:
 /// `(dv/dt, dgamma/dt, dchi/dt)` for ground speed `v`, flight path `gamma`,
 /// course `chi`, roll `phi`, thrust `u1` and lift coefficient `u3`. The
 /// error model evaluates the same kernel directly.
@@ -123,7 +123,7 @@ impl Kernel<6, 5> for PointMass<'_> {
 }
 
 impl Model {
-    /// The coupled error dynamics `dx/dt = f(x, u)` of SPEC 4.
+    /// The coupled error dynamics `dx/dt = f(x, u)` of model.md §4.
     pub fn error_dynamics<S: Scalar>(&self, x: &[S; NX], u: &[S; NU]) -> [S; NX] {
         let [ex, ey, _ez, ev, egamma, echi, ephi, vg, sg] = *x;
         let [thrust, roll_rate, cl, accel] = *u;
@@ -149,7 +149,7 @@ impl Model {
         ]
     }
 
-    /// The wind triangle (SPEC 2) in `wind` at the error state `x`: its
+    /// The wind triangle (model.md §2) in `wind` at the error state `x`: its
     /// ground speed `e_v + v_G`, course `e_chi + chi_G(s_G)` and flight
     /// path angle `e_gamma`.
     pub fn air_data_at<S: Scalar>(&self, x: &[S; NX], wind: &Wind) -> AirData<S> {
@@ -159,7 +159,7 @@ impl Model {
     }
 
     /// The inputs that give the error state `x` the same point-mass
-    /// accelerations (SPEC 2: the rates of ground speed and flight path)
+    /// accelerations (model.md §2: the rates of ground speed and flight path)
     /// under `wind` as `u` gives under this model's wind: the same lift and
     /// the same thrust less drag. The lift coefficient scales with the
     /// inverse of the dynamic pressure, the thrust takes up the change in
@@ -186,7 +186,7 @@ impl Model {
     }
 }
 
-/// Inertial UAV state (SPEC 2), NED.
+/// Inertial UAV state (model.md §2), NED.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UavState {
     /// Position (north, east, down) \[m\].
@@ -201,7 +201,7 @@ pub struct UavState {
     pub roll: f64,
 }
 
-/// Inertial UGV state (SPEC 3).
+/// Inertial UGV state (model.md §3).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UgvState {
     /// Position (north, east) \[m\]; `z_G = 0`.
@@ -213,7 +213,7 @@ pub struct UgvState {
 }
 
 impl Model {
-    /// Inertial UAV dynamics (SPEC 2) under thrust, roll rate, lift coefficient `u[0..3]`.
+    /// Inertial UAV dynamics (model.md §2) under thrust, roll rate, lift coefficient `u[0..3]`.
     pub fn uav_dynamics(&self, a: &UavState, u: &[f64; NU]) -> UavState {
         let (v, gamma, chi) = (a.speed, a.flight_path, a.course);
         let (dv, dgamma, dchi) = uav_rates(
@@ -240,7 +240,7 @@ impl Model {
         }
     }
 
-    /// Inertial UGV dynamics (SPEC 3) under longitudinal acceleration `u[3]`.
+    /// Inertial UGV dynamics (model.md §3) under longitudinal acceleration `u[3]`.
     pub fn ugv_dynamics(&self, g: &UgvState, u: &[f64; NU]) -> UgvState {
         let chi = self.path.heading_at(g.arc_length);
         UgvState {
@@ -250,7 +250,7 @@ impl Model {
         }
     }
 
-    /// Maps inertial UAV and UGV states to the error state of SPEC 4:
+    /// Maps inertial UAV and UGV states to the error state of model.md §4:
     /// `e = R_z(chi_G)^T (p_A - p_G)`.
     pub fn to_error(&self, a: &UavState, g: &UgvState) -> [f64; NX] {
         let chi_g = self.path.heading_at(g.arc_length);

@@ -147,9 +147,9 @@ impl Pool {
     }
 }
 
-/// Knots per chunk of the pipelined sweep (a knot's work and its sweep step
-/// take about a microsecond each): 16, 32 and 64 measured alike (straight
-/// k_aggr 0.5, two threads, ten runs each).
+/// Knots per chunk of the pipelined sweep: a knot's work and its sweep step
+/// take about a microsecond each, so a chunk amortises the hand-over
+/// (solver.md §10).
 const SWEEP_CHUNK: usize = 32;
 
 impl Environment for Pool {
@@ -185,12 +185,12 @@ mod tests {
                     &mut knots,
                     &|k, kn| {
                         calls.fetch_add(1, Ordering::Relaxed);
-                        kn.x[0] += k as f64 + 1.0;
+                        kn.plan.x[0] += k as f64 + 1.0;
                     },
                     &mut |k, kn| {
                         assert_eq!(std::thread::current().id(), caller);
-                        assert_eq!(kn.x[0], k as f64 + 1.0, "swept before its work");
-                        kn.x[1] = 1.0;
+                        assert_eq!(kn.plan.x[0], k as f64 + 1.0, "swept before its work");
+                        kn.plan.x[1] = 1.0;
                         order.push(k);
                         true
                     },
@@ -198,7 +198,11 @@ mod tests {
                 assert_eq!(calls.load(Ordering::Relaxed), len);
                 assert_eq!(order, (0..len).rev().collect::<vec::Vec<_>>());
                 for (k, kn) in knots.iter().enumerate() {
-                    assert_eq!(kn.x[0], k as f64 + 1.0, "{threads} threads, {len} knots");
+                    assert_eq!(
+                        kn.plan.x[0],
+                        k as f64 + 1.0,
+                        "{threads} threads, {len} knots"
+                    );
                 }
             }
         }

@@ -1,10 +1,10 @@
-//! Vehicle parameters and operating limits (SPEC 2, 3, 5), with the paper's
+//! Vehicle parameters and operating limits (model.md §2, §3, §5), with the paper's
 //! "Zagi" flying wing and UGV values as defaults.
 
-/// Standard gravity used throughout \[m/s^2\] (SPEC 2).
+/// Standard gravity used throughout \[m/s^2\] (model.md §2).
 pub const GRAVITY: f64 = 9.81;
 
-/// Aerodynamic and mass properties of the UAV (SPEC 2).
+/// Aerodynamic and mass properties of the UAV (model.md §2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Uav {
     /// Mass `m` \[kg\].
@@ -22,7 +22,7 @@ pub struct Uav {
 }
 
 impl Default for Uav {
-    /// The Zagi flying wing of the paper (SPEC 2).
+    /// The Zagi flying wing of the paper (model.md §2).
     fn default() -> Self {
         Self {
             mass: 1.56,
@@ -35,7 +35,7 @@ impl Default for Uav {
     }
 }
 
-/// Operating limits of both vehicles and the docking tolerances (SPEC 2, 3, 5).
+/// Operating limits of both vehicles and the docking tolerances (model.md §2, §3, §5).
 ///
 /// Angles in radians, speeds in m/s.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,12 +60,12 @@ pub struct Limits {
     pub roll_rate_max: f64,
     /// Maximum absolute lift coefficient `u3_max` \[-\].
     pub lift_coefficient_max: f64,
-    /// UGV friction-circle radius `a_max` \[m/s^2\] (SPEC 3).
+    /// UGV friction-circle radius `a_max` \[m/s^2\] (model.md §3).
     pub ugv_accel_max: f64,
     /// Length that scales the no-ground-collision constraint `e_z <= 0` \[m\]:
-    /// 10 m, so that the rendezvous threshold of SPEC 7 (0.1 m) is 1 % of it.
+    /// 10 m, so that the rendezvous threshold of model.md §7 (0.1 m) is 1 % of it.
     pub ground_scale: f64,
-    /// Docking tolerance `ebar_x` \[m\] (SPEC 5, constraint 10).
+    /// Docking tolerance `ebar_x` \[m\] (model.md §5, constraint 10).
     pub dock_x: f64,
     /// Docking tolerance `ebar_y` \[m\].
     pub dock_y: f64,
@@ -76,7 +76,7 @@ pub struct Limits {
 }
 
 impl Default for Limits {
-    /// The paper's limits (SPEC 2, 3, 5).
+    /// The paper's limits (model.md §2, §3, §5).
     fn default() -> Self {
         let deg = core::f64::consts::PI / 180.0;
         Self {

@@ -1,4 +1,4 @@
-//! UGV paths (SPEC 3): straight and arc segments, parametrised by arc length,
+//! UGV paths (model.md §3): straight and arc segments, parametrised by arc length,
 //! with curvature blended between segments by the C^2 smootherstep.
 //!
 //! The curvature `sigma(s)` \[1/m\], heading `chi_G(s)` \[rad\] and their
@@ -11,7 +11,7 @@ use crate::ad::Scalar;
 /// Most segments a path can have.
 pub const MAX_SEGMENTS: usize = 32;
 
-/// One path segment (SPEC 3).
+/// One path segment (model.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Segment {
     /// A straight of the given length \[m\].
@@ -72,7 +72,7 @@ pub enum PathError {
     InvalidStart,
 }
 
-/// A UGV path: segments with blended curvature (SPEC 3).
+/// A UGV path: segments with blended curvature (model.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Path {
     /// Start position, north and east \[m\].
@@ -91,7 +91,7 @@ pub struct Path {
 }
 
 /// Smootherstep `H(xi) = 6 xi^5 - 15 xi^4 + 10 xi^3` on [0, 1], its two
-/// derivatives, and its integral `int_0^xi H`, extended outside [0, 1] (SPEC 3).
+/// derivatives, and its integral `int_0^xi H`, extended outside [0, 1] (model.md §3).
 fn smootherstep(xi: f64) -> (f64, f64, f64, f64) {
     if xi <= 0.0 {
         (0.0, 0.0, 0.0, 0.0)
@@ -226,7 +226,7 @@ impl Path {
     }
 
     /// Curvature `sigma(s)` \[1/m\] and its first two derivatives with respect
-    /// to arc length (SPEC 3).
+    /// to arc length (model.md §3).
     pub fn curvature_derivatives(&self, s: f64) -> (f64, f64, f64) {
         let w = self.transition;
         let (mut k, mut dk, mut d2k) = (self.kappa0(), 0.0, 0.0);
@@ -243,7 +243,7 @@ impl Path {
         (k, dk, d2k)
     }
 
-    /// Heading `chi_G(s)` \[rad\] in closed form (SPEC 3).
+    /// Heading `chi_G(s)` \[rad\] in closed form (model.md §3).
     pub fn heading_at(&self, s: f64) -> f64 {
         let w = self.transition;
         let mut chi = self.heading0 + self.kappa0() * s;

@@ -1,4 +1,4 @@
-//! The discretised optimal control problem of SPEC 6 and 9 for one scenario
+//! The discretised optimal control problem of model.md §6 and 9 for one scenario
 //! and aggressiveness index: dynamics, desired curve, weights, constraints,
 //! grid; validated so that nothing non-finite or out of range reaches the
 //! solver.
@@ -10,260 +10,17 @@ use crate::desired::{desired, Descent};
 use crate::model::{input, state, Model, UavState, NU, NX, NXU};
 use crate::params::Limits;
 use crate::rk4::{seed_coordinates, stack, HessXU, Input, State};
-use crate::scenario::{Horizon, Scenario, Weights};
+use crate::scenario::{Scenario, Weights};
+use crate::validate::{check, finite, InputError};
 
-/// Largest number of steps a problem may have (a guard against absurd grids:
-/// 200 000 knots need about 440 MB of workspace).
-pub const MAX_STEPS: usize = 200_000;
-
-/// A rejected input: which field, its value, and what is allowed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct InputError {
-    /// The field, as named in scenario files (e.g. `uav.mass`).
-    pub field: &'static str,
-    /// The offending value.
-    pub value: f64,
-    /// The allowed range or rule, in words.
-    pub allowed: &'static str,
-}
-
-impl core::fmt::Display for InputError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "{} = {} is invalid: allowed {}",
-            self.field, self.value, self.allowed
-        )
-    }
-}
-
-fn check(
-    field: &'static str,
-    value: f64,
-    ok: bool,
-    allowed: &'static str,
-) -> Result<(), InputError> {
-    if value.is_finite() && ok {
-        Ok(())
-    } else {
-        Err(InputError {
-            field,
-            value,
-            allowed,
-        })
-    }
-}
-
-fn positive(field: &'static str, v: f64) -> Result<(), InputError> {
-    check(field, v, v > 0.0, "a finite number > 0")
-}
-fn finite(field: &'static str, v: f64) -> Result<(), InputError> {
-    check(field, v, true, "a finite number")
-}
-fn non_negative(field: &'static str, v: f64) -> Result<(), InputError> {
-    check(field, v, v >= 0.0, "a finite number >= 0")
-}
-
-/// Validates every number of a scenario and an aggressiveness index.
-pub fn validate(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
-    check(
-        "k_aggr",
-        k_aggr,
-        (0.0..=1.0).contains(&k_aggr),
-        "0 <= k_aggr <= 1",
-    )?;
-    let u = &sc.uav;
-    positive("uav.mass", u.mass)?;
-    positive("uav.wing_area", u.wing_area)?;
-    non_negative("uav.drag_zero_lift", u.drag_zero_lift)?;
-    non_negative("uav.drag_induced", u.drag_induced)?;
-    positive("uav.air_density", u.air_density)?;
-    positive("uav.gravity", u.gravity)?;
-    let l: &Limits = &sc.limits;
-    positive("limits.airspeed_min", l.airspeed_min)?;
-    check(
-        "limits.airspeed_max",
-        l.airspeed_max,
-        l.airspeed_max > l.airspeed_min,
-        "a finite number > limits.airspeed_min",
-    )?;
-    positive("limits.load_factor_min", l.load_factor_min)?;
-    check(
-        "limits.load_factor_max",
-        l.load_factor_max,
-        l.load_factor_max > l.load_factor_min,
-        "a finite number > limits.load_factor_min",
-    )?;
-    check(
-        "limits.flight_path_min",
-        l.flight_path_min,
-        l.flight_path_min < 0.0 && l.flight_path_min > -core::f64::consts::FRAC_PI_2,
-        "-90 deg < flight_path_min < 0",
-    )?;
-    check(
-        "limits.flight_path_max",
-        l.flight_path_max,
-        l.flight_path_max > 0.0 && l.flight_path_max < core::f64::consts::FRAC_PI_2,
-        "0 < flight_path_max < 90 deg",
-    )?;
-    positive("limits.thrust_max", l.thrust_max)?;
-    check(
-        "limits.roll_max",
-        l.roll_max,
-        l.roll_max > 0.0 && l.roll_max < core::f64::consts::FRAC_PI_2,
-        "0 < roll_max < 90 deg",
-    )?;
-    positive("limits.roll_rate_max", l.roll_rate_max)?;
-    positive("limits.lift_coefficient_max", l.lift_coefficient_max)?;
-    positive("limits.ugv_accel_max", l.ugv_accel_max)?;
-    positive("limits.ground_scale", l.ground_scale)?;
-    positive("limits.dock_x", l.dock_x)?;
-    positive("limits.dock_y", l.dock_y)?;
-    positive("limits.dock_z", l.dock_z)?;
-    positive("limits.dock_course", l.dock_course)?;
-    finite("wind.north", sc.wind.north)?;
-    finite("wind.east", sc.wind.east)?;
-    finite("wind.down", sc.wind.down)?;
-    let wind = sc.wind.speed();
-    check(
-        "wind speed",
-        wind,
-        wind < l.airspeed_min,
-        "below limits.airspeed_min (the wind triangle needs airspeed > wind)",
-    )?;
-    let a: &UavState = &sc.uav0;
-    finite("uav0.north", a.position[0])?;
-    finite("uav0.east", a.position[1])?;
-    check(
-        "uav0.down",
-        a.position[2],
-        a.position[2] < 0.0,
-        "a finite number < 0 (NED: above ground)",
-    )?;
-    check(
-        "uav0.speed",
-        a.speed,
-        a.speed > wind,
-        "a finite number > the wind speed",
-    )?;
-    check(
-        "uav0.flight_path",
-        a.flight_path,
-        libm::fabs(a.flight_path) < core::f64::consts::FRAC_PI_2,
-        "|flight_path| < 90 deg",
-    )?;
-    finite("uav0.course", a.course)?;
-    check(
-        "uav0.roll",
-        a.roll,
-        libm::fabs(a.roll) < core::f64::consts::FRAC_PI_2,
-        "|roll| < 90 deg",
-    )?;
-    positive("ugv0.speed", sc.ugv_speed0)?;
-    non_negative("t_m", sc.t_m)?;
-    check(
-        "s_f",
-        sc.s_f,
-        sc.s_f > libm::fabs(a.position[2]),
-        "a finite number > the initial height",
-    )?;
-    positive("v0", sc.v0)?;
-    positive("v_f", sc.v_f)?;
-    check("dt", sc.dt, sc.dt > 0.0 && sc.dt <= 1.0, "0 < dt <= 1 s")?;
-    match sc.horizon {
-        Horizon::Tail(t) => non_negative("t_tail", t)?,
-        Horizon::Fixed(t) => check("horizon", t, t > sc.dt, "a finite number > dt")?,
-    }
-    let w: &Weights = &sc.weights;
-    const NAMES_Q: [&str; NX] = [
-        "weights.q[0]",
-        "weights.q[1]",
-        "weights.q[2]",
-        "weights.q[3]",
-        "weights.q[4]",
-        "weights.q[5]",
-        "weights.q[6]",
-        "weights.q[7]",
-        "weights.q[8]",
-    ];
-    const NAMES_P: [&str; NX] = [
-        "weights.p1[0]",
-        "weights.p1[1]",
-        "weights.p1[2]",
-        "weights.p1[3]",
-        "weights.p1[4]",
-        "weights.p1[5]",
-        "weights.p1[6]",
-        "weights.p1[7]",
-        "weights.p1[8]",
-    ];
-    const NAMES_QR: [&str; NX] = [
-        "weights.q_reg[0]",
-        "weights.q_reg[1]",
-        "weights.q_reg[2]",
-        "weights.q_reg[3]",
-        "weights.q_reg[4]",
-        "weights.q_reg[5]",
-        "weights.q_reg[6]",
-        "weights.q_reg[7]",
-        "weights.q_reg[8]",
-    ];
-    const NAMES_PR: [&str; NX] = [
-        "weights.p_reg[0]",
-        "weights.p_reg[1]",
-        "weights.p_reg[2]",
-        "weights.p_reg[3]",
-        "weights.p_reg[4]",
-        "weights.p_reg[5]",
-        "weights.p_reg[6]",
-        "weights.p_reg[7]",
-        "weights.p_reg[8]",
-    ];
-    const NAMES_R: [&str; NU] = [
-        "weights.r[0]",
-        "weights.r[1]",
-        "weights.r[2]",
-        "weights.r[3]",
-    ];
-    const NAMES_RR: [&str; NU] = [
-        "weights.r_reg[0]",
-        "weights.r_reg[1]",
-        "weights.r_reg[2]",
-        "weights.r_reg[3]",
-    ];
-    for (names, vals) in [
-        (&NAMES_Q, &w.q),
-        (&NAMES_P, &w.p1),
-        (&NAMES_QR, &w.q_reg),
-        (&NAMES_PR, &w.p_reg),
-    ] {
-        for (n, v) in names.iter().zip(vals.iter()) {
-            positive(n, *v)?;
-        }
-    }
-    for (names, vals) in [(&NAMES_R, &w.r), (&NAMES_RR, &w.r_reg)] {
-        for (n, v) in names.iter().zip(vals.iter()) {
-            positive(n, *v)?;
-        }
-    }
-    let steps = libm::ceil(sc.horizon_time(k_aggr) / sc.dt - 1e-9);
-    check(
-        "horizon / dt",
-        steps,
-        (1.0..=MAX_STEPS as f64).contains(&steps),
-        "between 1 and 200000 steps",
-    )?;
-    Ok(())
-}
-
-/// The discretised optimal control problem (SPEC 6, 9) for one scenario and `k_aggr`.
+/// The discretised optimal control problem (model.md §6, §9) for one scenario and `k_aggr`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Problem {
     /// Dynamics.
     pub model: Model,
-    /// Limits (the constraints of SPEC 5).
+    /// Limits (the constraints of model.md §5).
     pub limits: Limits,
-    /// The descent `k_aggr` selects, and with it the desired curve (SPEC 7).
+    /// The descent `k_aggr` selects, and with it the desired curve (model.md §7).
     pub descent: Descent,
     /// Cost and regulator weights.
     pub weights: Weights,
@@ -351,7 +108,7 @@ const SUPPORT: [Support; NC] = {
     out
 };
 
-/// Which knot a cost term belongs to (SPEC 5, 9): which constraints apply.
+/// Which knot a cost term belongs to (model.md §5, §9): which constraints apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KnotKind {
     /// Knot 0: the state is given; only input constraints apply.
@@ -373,9 +130,9 @@ impl KnotKind {
     }
 }
 
-/// Parameters of one continuation stage (SPEC 9, step 6).
+/// Parameters of one continuation stage (solver.md §2).
 ///
-/// Constraints are barred by SPEC 9's relaxed barrier of weight `eps` and
+/// Constraints are barred by solver.md §2's relaxed barrier of weight `eps` and
 /// relaxation `delta`, except those marked violated in a knot's
 /// [`Relaxation`] mask during the solver's feasibility phase: those get the
 /// [`elastic`](crate::barrier::elastic) barrier, whose pull is bounded by
@@ -438,7 +195,7 @@ pub struct Relaxation {
 }
 
 /// The margin `z = -(c - shift)` of a scaled constraint value `c`,
-/// reshaped where `info` says so (SPEC 9, step 6).
+/// reshaped where `info` says so (solver.md §2).
 fn margin<S: Scalar>(c: S, shift: f64, info: &ConstraintInfo, kappa: f64) -> S {
     let z = -(c - shift);
     if info.reshape {
@@ -452,7 +209,7 @@ impl Problem {
     /// Builds the problem for `scenario` and aggressiveness index `k_aggr`,
     /// rejecting any non-finite or out-of-range input with the field named.
     pub fn new(scenario: &Scenario, k_aggr: f64) -> Result<Self, InputError> {
-        validate(scenario, k_aggr)?;
+        crate::validate::scenario(scenario, k_aggr)?;
         let model = scenario.model();
         let x0 = State::from(model.to_error(&scenario.uav0, &scenario.ugv0()));
         Ok(Self {
@@ -514,13 +271,13 @@ impl Problem {
         }
     }
 
-    /// Desired state and input at knot time `t` \[s\] (SPEC 7).
+    /// Desired state and input at knot time `t` \[s\] (model.md §7).
     pub fn desired(&self, t: f64) -> (State, Input) {
         let (x, u) = desired(&self.model, &self.descent, t);
         (State::from(x), Input::from(u))
     }
 
-    /// Tracking cost term at a knot, generic: `dt l_k` (SPEC 9) for knots
+    /// Tracking cost term at a knot, generic: `dt l_k` (solver.md) for knots
     /// before `N`, and the terminal `m(x_N)` at `N`. `(xd, ud)` is the desired
     /// state and input of the knot.
     pub fn tracking<S: Scalar>(
@@ -627,7 +384,7 @@ impl Problem {
     /// Gradient and Hessian over `(x, u)` of the knot's total cost (scaled
     /// tracking plus barrier). With `gauss_newton`, the barrier Hessian keeps only
     /// `beta'' grad z grad z^T` (positive semidefinite), the first-order
-    /// direction of SPEC 9 step 3. With `duals`, the curvature of a
+    /// direction of solver.md §3. With `duals`, the curvature of a
     /// log-branch margin is `lambda_j / z_j` (primal-dual, see
     /// [`crate::pronto`]) instead of `eps / z_j^2`.
     pub fn cost_derivatives(

@@ -1,14 +1,14 @@
 //! One classical Runge-Kutta step `x_{k+1} = F(x_k, u_k)` of the error
-//! dynamics with zero-order-hold input (SPEC 9), with its exact Jacobians
+//! dynamics with zero-order-hold input (solver.md), with its exact Jacobians
 //! and the costate-weighted Hessian `sum_i lambda_i d2F_i/d(x,u)^2`.
 
 use crate::ad::{Dual, Dual2, Scalar};
 use crate::model::{input, state, Model, NU, NX, NXU};
 use nalgebra::{SMatrix, SVector};
 
-/// State vector (SPEC 4 order).
+/// State vector (model.md §4 order).
 pub type State = SVector<f64, NX>;
-/// Input vector (SPEC 4 order).
+/// Input vector (model.md §4 order).
 pub type Input = SVector<f64, NU>;
 /// `dF/dx`.
 pub type JacX = SMatrix<f64, NX, NX>;
@@ -95,7 +95,7 @@ pub fn step_jacobian(model: &Model, x: &State, u: &Input, dt: f64) -> (State, Ja
 
 /// Where the error dynamics are nonlinear: the stacked `(x, u)` indices
 /// that `f` depends on nonlinearly. The others (`e_z`, thrust, roll rate, UGV
-/// acceleration) enter `f` linearly with constant coefficients (SPEC 4),
+/// acceleration) enter `f` linearly with constant coefficients (model.md §4),
 /// which [`f_second_order`] adds analytically.
 const NONLINEAR: [usize; 9] = [
     state::EX,
@@ -130,7 +130,7 @@ fn f_second_order(
             }
         }
     }
-    // the linear inputs (SPEC 4): de_v/dt = (u1 - D)/m - g sin(gamma) - u4,
+    // the linear inputs (model.md §4): de_v/dt = (u1 - D)/m - g sin(gamma) - u4,
     // de_phi/dt = u2, dv_G/dt = u4
     jac[(state::EV, NX + input::THRUST)] = 1.0 / model.uav.mass;
     jac[(state::EPHI, NX + input::ROLL_RATE)] = 1.0;
@@ -140,7 +140,7 @@ fn f_second_order(
 }
 
 /// `F(x, u)`, its Jacobians, and the costate-weighted Hessian
-/// `H = sum_i lambda_i d2F_i/d(x,u)^2` over the stacked `(x, u)` (SPEC 9, step 3).
+/// `H = sum_i lambda_i d2F_i/d(x,u)^2` over the stacked `(x, u)` (solver.md §3).
 ///
 /// Stage by stage: each RK4 stage `k_i = f(s_i)`, `s_i = y + c_i dt k_{i-1}`,
 /// gets its exact second derivatives over the coordinates `f` is nonlinear

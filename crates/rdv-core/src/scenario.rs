@@ -1,5 +1,5 @@
 //! A scenario: the complete, plain-data description of one rendezvous
-//! problem (SPEC 10) before an aggressiveness index is chosen; and the
+//! problem (model.md §9) before an aggressiveness index is chosen; and the
 //! paper's two scenarios as presets.
 
 use crate::desired::{Descent, DescentSpec};
@@ -8,8 +8,8 @@ use crate::params::{Limits, Uav};
 use crate::path::{Path, PathError, Segment};
 use crate::wind::Wind;
 
-/// Cost weights of the optimal control problem (SPEC 6) and of the
-/// projection operator's regulator (SPEC 9), as diagonals in SPEC 4 order.
+/// Cost weights of the optimal control problem (model.md §6) and of the
+/// projection operator's regulator (solver.md), as diagonals in model.md §4 order.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Weights {
     /// State weight `Q`.
@@ -27,7 +27,7 @@ pub struct Weights {
 }
 
 impl Default for Weights {
-    /// SPEC 6 defaults; the regulator uses the cost's weights.
+    /// model.md §6 defaults; the regulator uses the cost's weights.
     fn default() -> Self {
         let q = [0.01, 0.01, 1.0, 1.0, 10.0, 10.0, 10.0, 0.1, 1e-4];
         let r = [1.0, 10.0, 300.0, 1.0];
@@ -43,7 +43,7 @@ impl Default for Weights {
     }
 }
 
-/// How the horizon `T` is chosen (SPEC 7).
+/// How the horizon `T` is chosen (model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Horizon {
     /// `T = t_m + T_r,d + t_tail` with this `t_tail` \[s\].
@@ -52,7 +52,7 @@ pub enum Horizon {
     Fixed(f64),
 }
 
-/// A rendezvous scenario (SPEC 10).
+/// A rendezvous scenario (model.md §9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scenario {
     /// UAV parameters.
@@ -102,7 +102,7 @@ impl Scenario {
         }
     }
 
-    /// The descent for aggressiveness index `k_aggr` (SPEC 7).
+    /// The descent for aggressiveness index `k_aggr` (model.md §7).
     pub fn descent(&self, k_aggr: f64) -> Descent {
         Descent::new(
             &self.uav,
@@ -118,7 +118,7 @@ impl Scenario {
         )
     }
 
-    /// The horizon `T` \[s\] for `k_aggr` (SPEC 7).
+    /// The horizon `T` \[s\] for `k_aggr` (model.md §7).
     pub fn horizon_time(&self, k_aggr: f64) -> f64 {
         match self.horizon {
             Horizon::Fixed(t) => t,
@@ -126,7 +126,7 @@ impl Scenario {
         }
     }
 
-    /// Number of steps `N = ceil(T / dt)` (SPEC 7); 0 if not finite.
+    /// Number of steps `N = ceil(T / dt)` (model.md §7); 0 if not finite.
     pub fn steps(&self, k_aggr: f64) -> usize {
         let n = libm::ceil(self.horizon_time(k_aggr) / self.dt - 1e-9);
         if (0.0..1e9).contains(&n) {
@@ -136,7 +136,7 @@ impl Scenario {
         }
     }
 
-    /// The paper's straight-line scenario (SPEC 10).
+    /// The paper's straight-line scenario (model.md §9).
     pub fn straight() -> Self {
         let heading = core::f64::consts::FRAC_PI_4;
         // 5 km: longer than the UGV drives within any k_aggr's horizon.
@@ -149,7 +149,7 @@ impl Scenario {
         Self::paper(path, heading)
     }
 
-    /// The paper's 90-degree-turn scenario (SPEC 10): 1200 m straight north,
+    /// The paper's 90-degree-turn scenario (model.md §9): 1200 m straight north,
     /// a right turn of radius 35 m, 1200 m straight east.
     pub fn turn90() -> Self {
         let path = Path::new(
@@ -193,7 +193,7 @@ impl Scenario {
             t_m: 50.0,
             s_f: 2000.0,
             v0: 18.0,
-            // 1.15 v_min (SPEC 10) written out: the product rounds to
+            // 1.15 v_min (model.md §9) written out: the product rounds to
             // 13.799999999999999, one ulp from the scenario files' 13.8
             v_f: 13.8,
             dt: 0.1,

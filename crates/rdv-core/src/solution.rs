@@ -1,4 +1,4 @@
-//! What a trajectory achieved: rendezvous time and errors (SPEC 7), and the
+//! What a trajectory achieved: rendezvous time and errors (model.md §7), and the
 //! constraint report (which constraints are violated or active, where and by
 //! how much, in physical units).
 #![deny(clippy::indexing_slicing)]
@@ -8,13 +8,13 @@ use crate::model::{state, NU, NX};
 use crate::problem::Problem;
 use crate::pronto::Knot;
 
-/// Height error above which the UAV counts as landed \[m\] (SPEC 7: `e_z >= -0.1 m`).
+/// Height error above which the UAV counts as landed \[m\] (model.md §7: `e_z >= -0.1 m`).
 pub const RENDEZVOUS_HEIGHT: f64 = -0.1;
 
 /// Scaled distance to a bound within which a constraint counts as active.
 pub const ACTIVE_THRESHOLD: f64 = 1e-3;
 
-/// The rendezvous (SPEC 7): first time after `t_m` with `e_z >= -0.1 m`.
+/// The rendezvous (model.md §7): first time after `t_m` with `e_z >= -0.1 m`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rendezvous {
     /// Time since `t_m` \[s\].
@@ -42,16 +42,18 @@ pub fn rendezvous(problem: &Problem, knots: &[Knot]) -> Option<Rendezvous> {
     for (k, kn) in knots.iter().enumerate() {
         let t = problem.time(k);
         if t > t_m {
-            let ez = at(&kn.x, state::EZ);
+            let ez = at(&kn.plan.x, state::EZ);
             if ez >= RENDEZVOUS_HEIGHT {
                 let (w, a) = match prev {
-                    Some((tp, pk)) if at(&pk.x, state::EZ) < RENDEZVOUS_HEIGHT && tp >= t_m => {
-                        let ep = at(&pk.x, state::EZ);
+                    Some((tp, pk))
+                        if at(&pk.plan.x, state::EZ) < RENDEZVOUS_HEIGHT && tp >= t_m =>
+                    {
+                        let ep = at(&pk.plan.x, state::EZ);
                         ((RENDEZVOUS_HEIGHT - ep) / (ez - ep), pk)
                     }
                     _ => (1.0, kn),
                 };
-                let lerp = |i: usize| at(&a.x, i) + w * (at(&kn.x, i) - at(&a.x, i));
+                let lerp = |i: usize| at(&a.plan.x, i) + w * (at(&kn.plan.x, i) - at(&a.plan.x, i));
                 let ta = t - problem.dt * (1.0 - w);
                 return Some(Rendezvous {
                     time: ta - t_m,
@@ -96,7 +98,7 @@ pub struct ConstraintReport {
 }
 
 impl ConstraintReport {
-    /// Evaluates every constraint at every knot where it applies (SPEC 5).
+    /// Evaluates every constraint at every knot where it applies (model.md §5).
     pub fn new(problem: &Problem, knots: &[Knot]) -> Self {
         let mut stats = [ConstraintStats {
             worst_scaled: f64::NEG_INFINITY,
@@ -104,8 +106,8 @@ impl ConstraintReport {
         }; NC];
         for (k, kn) in knots.iter().enumerate() {
             let kind = problem.kind(k);
-            let x: [f64; NX] = kn.x.into();
-            let u: [f64; NU] = kn.u.into();
+            let x: [f64; NX] = kn.plan.x.into();
+            let u: [f64; NU] = kn.plan.u.into();
             let c = scaled(&problem.model, &problem.limits, &x, &u);
             let v = physical_violation(&problem.model, &problem.limits, &x, &u);
             for (j, st) in stats.iter_mut().enumerate() {
@@ -148,8 +150,8 @@ pub fn dynamics_gap(problem: &Problem, knots: &[Knot]) -> f64 {
     let mut worst = 0.0f64;
     for w in knots.windows(2) {
         if let [a, b] = w {
-            let f = crate::rk4::step(&problem.model, &a.x, &a.u, problem.dt);
-            let gap = (b.x - f).amax();
+            let f = crate::rk4::step(&problem.model, &a.plan.x, &a.plan.u, problem.dt);
+            let gap = (b.plan.x - f).amax();
             if gap.is_nan() {
                 return f64::NAN;
             }

@@ -1,4 +1,4 @@
-//! The wind triangle (SPEC 2): from ground-relative flight (ground speed,
+//! The wind triangle (model.md §2): from ground-relative flight (ground speed,
 //! course, flight path angle) and a constant inertial wind to air-relative
 //! flight (airspeed, air-mass flight path angle, heading).
 //!
@@ -29,7 +29,7 @@ impl Wind {
     }
 }
 
-/// Air-relative flight quantities (SPEC 2, wind triangle).
+/// Air-relative flight quantities (model.md §2, wind triangle).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AirData<S> {
     /// Airspeed `v_a` \[m/s\].
@@ -45,7 +45,7 @@ pub struct AirData<S> {
     pub crab_cos: S,
 }
 
-/// Solves the wind triangle (SPEC 2) for ground speed `v` \[m/s\], course
+/// Solves the wind triangle (model.md §2) for ground speed `v` \[m/s\], course
 /// `chi` \[rad\] and flight path angle `gamma` \[rad\] in wind `w`.
 pub fn air_data<S: Scalar>(v: S, chi: S, gamma: S, w: &Wind) -> AirData<S> {
     let [airspeed, flight_path, crab, crab_cos] = S::through(&WindTriangle(w), [v, chi, gamma]);

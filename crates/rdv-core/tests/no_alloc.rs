@@ -89,7 +89,7 @@ fn replanning_allocates_nothing() {
         Status::Converged
     );
     // 2 m higher, 1 m/s slower and more wind: shift, retrim, repair, resume
-    let mut x = ws.knots()[10].x;
+    let mut x = ws.knots()[10].plan.x;
     x[state::EZ] -= 2.0;
     x[state::EV] -= 1.0;
     let mut p2 = p.advance(10, &x).expect("valid");

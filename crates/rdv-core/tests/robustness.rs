@@ -83,7 +83,7 @@ proptest! {
         east in -2.0f64..2.0,
     ) {
         let (p, planned) = plan();
-        let mut x = planned[ahead].x;
+        let mut x = planned[ahead].plan.x;
         x[state::EZ] -= higher;
         x[state::EV] -= slower;
         let mut p2 = p.advance(ahead, &x).unwrap();
@@ -109,7 +109,7 @@ proptest! {
             1 => w.east = bad,
             _ => w.down = bad,
         }
-        let (x, u) = (planned[k].x.into(), planned[k].u.into());
+        let (x, u) = (planned[k].plan.x.into(), planned[k].plan.u.into());
         prop_assert_eq!(p.model.retrim(&w, &x, &u), u);
     }
 

@@ -1,19 +1,31 @@
 //! The native part of the Python module `rdv` (`rdv._rdv`): thin bindings
 //! over the library the CLI uses; the Python API is in `python/rdv`.
+//!
+//! Arrays reach Python as numpy arrays made from the same per-knot records
+//! the log holds ([`StateRecord`], via [`Columns`]), for a solution and for
+//! a log alike; the iteration records and the summary as dictionaries made
+//! from their serde form.
 #![allow(unsafe_code)] // pyo3's macros expand to FFI glue
 
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use pyo3::IntoPyObjectExt;
 use rdv_cli::certify::{Certificate, CertifyOptions};
 use rdv_cli::error::Error;
-use rdv_cli::log::{mcap_bytes, num, read_mcap as read_log, write_atomic};
+use rdv_cli::files::{read_text, write_atomic};
+use rdv_cli::log::{logged_trajectory, mcap_bytes, read_mcap as read_log};
+use rdv_cli::offline::certify_trajectory;
+use rdv_cli::overrides::{check_threads, Caller, Overrides};
 use rdv_cli::polish::PolishOptions;
-use rdv_cli::run::{
-    certify_trajectory, check_threads, logged_trajectory, solve_scenario, Overrides, Solution,
-};
-use rdv_cli::scenario_file::ScenarioFile;
-use rdv_cli::summary::summary_json;
+use rdv_cli::record::{Columns, StateRecord};
+use rdv_cli::scenario_file::{builtin_text, ScenarioFile};
+use rdv_cli::solve::{solve_scenario, Solution};
+use rdv_cli::summary::{Summary, Timing};
 use rdv_core::constraints::CONSTRAINTS;
+use rdv_core::model::{input, state};
+use rdv_core::pronto::IterationRecord;
 use serde_json::{json, Value};
 
 pyo3::create_exception!(
@@ -30,52 +42,94 @@ fn to_py(e: Error) -> PyErr {
     }
 }
 
+/// A JSON value as the Python object it reads as.
+fn py_value<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    match v {
+        Value::Null => Ok(py.None().into_bound(py)),
+        Value::Bool(b) => b.into_bound_py_any(py),
+        Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+            (Some(u), _) => u.into_bound_py_any(py),
+            (None, Some(i)) => i.into_bound_py_any(py),
+            _ => n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py),
+        },
+        Value::String(s) => s.into_bound_py_any(py),
+        Value::Array(a) => {
+            let items = a
+                .iter()
+                .map(|e| py_value(py, e))
+                .collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_bound_py_any(py)
+        }
+        Value::Object(m) => {
+            let d = PyDict::new(py);
+            for (k, e) in m {
+                d.set_item(k, py_value(py, e)?)?;
+            }
+            d.into_bound_py_any(py)
+        }
+    }
+}
+
+/// A `len x cols` float64 array from row-major values.
+fn matrix<'py>(
+    py: Python<'py>,
+    flat: Vec<f64>,
+    len: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    PyArray1::from_vec(py, flat)
+        .reshape([len, cols])?
+        .into_bound_py_any(py)
+}
+
+/// The arrays, iterations and summary of a trajectory, as the Python
+/// `rdv.Solution` takes them.
+fn solution_data<'py>(
+    py: Python<'py>,
+    records: &[StateRecord],
+    iterations: &[IterationRecord],
+    summary: &Summary,
+) -> PyResult<Bound<'py, PyDict>> {
+    let c = Columns::of(records);
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_vec(py, c.t))?;
+    d.set_item("x", matrix(py, c.x, c.len, state::NAMES.len())?)?;
+    d.set_item("u", matrix(py, c.u, c.len, input::NAMES.len())?)?;
+    d.set_item("uav_position", matrix(py, c.uav_position, c.len, 3)?)?;
+    d.set_item("ugv_position", matrix(py, c.ugv_position, c.len, 3)?)?;
+    d.set_item("airspeed", PyArray1::from_vec(py, c.airspeed))?;
+    d.set_item("load_factor", PyArray1::from_vec(py, c.load_factor))?;
+    d.set_item("crab_angle", PyArray1::from_vec(py, c.crab_angle))?;
+    let margins = PyDict::new(py);
+    for (name, m) in c.margins {
+        margins.set_item(name, PyArray1::from_vec(py, m))?;
+    }
+    d.set_item("margins", margins)?;
+    let its = iterations
+        .iter()
+        .map(|r| py_value(py, &serde_json::to_value(r).unwrap_or(Value::Null)))
+        .collect::<PyResult<Vec<_>>>()?;
+    d.set_item("iterations", PyList::new(py, its)?)?;
+    d.set_item("summary", py_value(py, &summary.to_value())?)?;
+    Ok(d)
+}
+
 /// A solved scenario (opaque; the Python `rdv.Solution` wraps it).
 #[pyclass(frozen)]
 struct NativeSolution {
     inner: Solution,
 }
 
-fn solution_data(sol: &Solution) -> Value {
-    let n = sol.t.len();
-    let signals: Vec<_> = (0..n).map(|k| sol.signals(k)).collect();
-    let mut margins = serde_json::Map::new();
-    for (j, c) in CONSTRAINTS.iter().enumerate() {
-        let col: Vec<Value> = signals.iter().map(|s| num(s.margins[j])).collect();
-        margins.insert(c.name.to_string(), Value::Array(col));
-    }
-    let iterations: Vec<Value> = sol
-        .log
-        .iter()
-        .map(|r| {
-            json!({"iteration": r.iteration, "phase": r.phase, "stage": r.stage, "eps": r.eps, "delta": r.delta,
-                   "cost": num(r.cost), "barrier": num(r.barrier), "decrement": num(r.decrement), "step": r.step,
-                   "first_order": r.first_order, "worst_violation": num(r.worst_violation), "knots": r.knots})
-        })
-        .collect();
-    json!({
-        "t": sol.t,
-        "x": sol.x.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        "u": sol.u.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        "uav_position": signals.iter().map(|s| s.uav_position.to_vec()).collect::<Vec<_>>(),
-        "ugv_position": signals.iter().map(|s| s.ugv_position.to_vec()).collect::<Vec<_>>(),
-        "airspeed": signals.iter().map(|s| num(s.airspeed)).collect::<Vec<_>>(),
-        "load_factor": signals.iter().map(|s| num(s.load_factor)).collect::<Vec<_>>(),
-        "crab_angle": signals.iter().map(|s| num(s.crab_angle)).collect::<Vec<_>>(),
-        "margins": margins,
-        "iterations": iterations,
-        "summary": summary_json(sol, true),
-    })
-}
-
 #[pymethods]
 impl NativeSolution {
-    /// All arrays and the summary, as JSON text.
-    fn data_json(&self) -> String {
-        solution_data(&self.inner).to_string()
+    /// The arrays (numpy), the iteration records and the summary (dicts).
+    fn data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sol = &self.inner;
+        let summary = Summary::of(sol, Timing::Include);
+        solution_data(py, &sol.records(), &sol.log, &summary)
     }
-    /// The optimality certificate of the trajectory held (computed now), as JSON text.
-    fn certify_json(&self, py: Python<'_>) -> String {
+    /// The optimality certificate of the trajectory held (computed now), as a dict.
+    fn certify<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let inner = &self.inner;
         let (cert, relaxed) = py.detach(|| {
             certify_trajectory(
@@ -85,7 +139,7 @@ impl NativeSolution {
                 &CertifyOptions::default(),
             )
         });
-        certificate_json(&cert, relaxed.as_ref())
+        py_value(py, &certificate_value(&cert, relaxed.as_ref()))
     }
     /// Writes the MCAP log (atomically).
     fn to_mcap(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
@@ -94,43 +148,25 @@ impl NativeSolution {
     }
 }
 
-/// Validates scenario TOML text; returns its parameters as JSON text.
+/// Validates scenario TOML text; returns its parameters as a dict.
 #[pyfunction]
-fn parse_scenario(text: &str, origin: &str) -> PyResult<String> {
+fn parse_scenario<'py>(py: Python<'py>, text: &str, origin: &str) -> PyResult<Bound<'py, PyAny>> {
     let f = ScenarioFile::parse(text, origin).map_err(to_py)?;
     f.to_core().map_err(to_py)?;
-    serde_json::to_string(&f).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    let v = serde_json::to_value(&f).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py_value(py, &v)
 }
 
 /// Reads a scenario file's text (errors as the CLI reports them).
 #[pyfunction]
 fn read_scenario_text(path: std::path::PathBuf) -> PyResult<String> {
-    std::fs::read_to_string(&path).map_err(|e| {
-        to_py(Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
-    })
+    read_text(&path).map_err(to_py)
 }
 
 /// The TOML text of a built-in scenario (`straight`, `turn90`).
 #[pyfunction]
-fn builtin_scenario(name: &str) -> PyResult<String> {
-    match name {
-        "straight" => Ok(rdv_cli::scenario_file::STRAIGHT_TOML.to_string()),
-        "turn90" => Ok(rdv_cli::scenario_file::TURN90_TOML.to_string()),
-        other => Err(ScenarioError::new_err(format!(
-            "unknown scenario '{other}': allowed straight, turn90"
-        ))),
-    }
-}
-
-/// Serialises scenario parameters (JSON text, as `parse_scenario` returns) to TOML.
-#[pyfunction]
-fn scenario_to_toml(params_json: &str) -> PyResult<String> {
-    let f: ScenarioFile =
-        serde_json::from_str(params_json).map_err(|e| ScenarioError::new_err(e.to_string()))?;
-    Ok(f.to_toml())
+fn builtin_scenario(name: &str) -> PyResult<&'static str> {
+    builtin_text(name).map_err(to_py)
 }
 
 /// Solves scenario text at `kaggr`, with the GIL released.
@@ -148,18 +184,8 @@ fn solve(
     certify: bool,
     threads: i64,
 ) -> PyResult<NativeSolution> {
-    let threads = check_threads(threads).map_err(to_py)?;
-    if !(kaggr.is_finite() && (0.0..=1.0).contains(&kaggr)) {
-        return Err(to_py(Error::input("--kaggr", kaggr, "0 <= k_aggr <= 1")));
-    }
-    if let Some(t) = max_time {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(to_py(Error::input("--max-time", t, "a finite number > 0")));
-        }
-    }
-    if max_iter == Some(0) {
-        return Err(to_py(Error::input("--max-iter", 0.0, "at least 1")));
-    }
+    let caller = Caller::Python;
+    let threads = check_threads(threads, caller).map_err(to_py)?;
     let file = ScenarioFile::parse(text, "scenario").map_err(to_py)?;
     let text = text.to_string();
     let overrides = Overrides {
@@ -170,7 +196,7 @@ fn solve(
     };
     let sol = py
         .detach(move || {
-            let mut sol = solve_scenario(&file, &text, kaggr, &overrides, &mut |_| {})?;
+            let mut sol = solve_scenario(&file, &text, kaggr, &overrides, caller, &mut |_| {})?;
             if polish {
                 sol.polish(&PolishOptions::default());
             }
@@ -183,68 +209,29 @@ fn solve(
     Ok(NativeSolution { inner: sol })
 }
 
-/// Reads an MCAP log written by rdv: the same JSON form as `data_json`.
+/// Reads an MCAP log written by rdv: the same dict as `NativeSolution.data`,
+/// plus the attached scenario's text under `scenario_text`.
 #[pyfunction]
-fn read_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
+fn read_mcap<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
     let log = py.detach(|| read_log(&path)).map_err(to_py)?;
-    let col = |k: &str| -> Vec<Value> {
-        log.states
-            .iter()
-            .map(|s| s.get(k).cloned().unwrap_or(Value::Null))
-            .collect()
-    };
-    let pos = |a: &str, b: &str, c: Option<&str>| -> Vec<Value> {
-        log.states
-            .iter()
-            .map(|s| {
-                let g = |k: &str| s.get(k).cloned().unwrap_or(Value::Null);
-                json!([g(a), g(b), c.map(g).unwrap_or(json!(0.0))])
-            })
-            .collect()
-    };
-    let mut margins = serde_json::Map::new();
-    for c in CONSTRAINTS.iter() {
-        let v: Vec<Value> = log
-            .states
-            .iter()
-            .map(|s| {
-                s.get("margins")
-                    .and_then(|m| m.get(c.name))
-                    .cloned()
-                    .unwrap_or(Value::Null)
-            })
-            .collect();
-        margins.insert(c.name.to_string(), Value::Array(v));
-    }
-    let data = json!({
-        "t": log.t,
-        "x": log.x.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        "u": log.u.iter().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        "uav_position": pos("uav_north", "uav_east", Some("uav_down")),
-        "ugv_position": pos("ugv_north", "ugv_east", None),
-        "airspeed": col("airspeed"),
-        "load_factor": col("load_factor"),
-        "crab_angle": col("crab_angle"),
-        "margins": margins,
-        "iterations": log.iterations,
-        "summary": log.summary,
-    });
-    Ok(data.to_string())
+    let d = solution_data(py, &log.states, &log.iterations, &log.summary)?;
+    d.set_item("scenario_text", log.scenario_text)?;
+    Ok(d)
 }
 
-/// A certificate as JSON text, with the relaxed one (if any) under `relaxed`.
-fn certificate_json(cert: &Certificate, relaxed: Option<&Certificate>) -> String {
+/// A certificate as JSON, with the relaxed one (if any) under `relaxed`.
+fn certificate_value(cert: &Certificate, relaxed: Option<&Certificate>) -> Value {
     let mut v = json!(cert);
     if let (Some(m), Some(r)) = (v.as_object_mut(), relaxed) {
         m.insert("relaxed".to_string(), json!(r));
     }
-    v.to_string()
+    v
 }
 
-/// Certifies the trajectory of an MCAP log written by rdv: the certificate as JSON text.
+/// Certifies the trajectory of an MCAP log written by rdv: the certificate as a dict.
 #[pyfunction]
-fn certify_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
-    let cert = py
+fn certify_mcap<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    let (cert, relaxed) = py
         .detach(|| {
             let log = read_log(&path)?;
             let (problem, t) = logged_trajectory(&path, &log)?;
@@ -256,18 +243,20 @@ fn certify_mcap(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
             ))
         })
         .map_err(to_py)?;
-    Ok(certificate_json(&cert.0, cert.1.as_ref()))
+    py_value(py, &certificate_value(&cert, relaxed.as_ref()))
 }
 
 /// The native module.
 #[pymodule]
 fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("STATE_NAMES", state::NAMES.to_vec())?;
+    m.add("INPUT_NAMES", input::NAMES.to_vec())?;
+    m.add("CONSTRAINT_NAMES", CONSTRAINTS.map(|c| c.name).to_vec())?;
     m.add_class::<NativeSolution>()?;
     m.add_function(wrap_pyfunction!(parse_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(read_scenario_text, m)?)?;
-    m.add_function(wrap_pyfunction!(scenario_to_toml, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(certify_mcap, m)?)?;

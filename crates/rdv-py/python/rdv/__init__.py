@@ -32,12 +32,15 @@ __all__ = [
     "certify",
     "STATE_NAMES",
     "INPUT_NAMES",
+    "CONSTRAINT_NAMES",
 ]
 
-#: State names, SPEC 4 order (the columns of ``Solution.x``).
-STATE_NAMES = ("e_x", "e_y", "e_z", "e_v", "e_gamma", "e_chi", "e_phi", "v_G", "s_G")
-#: Input names, SPEC 4 order (the columns of ``Solution.u``).
-INPUT_NAMES = ("u1", "u2", "u3", "u4")
+#: State names, in the order of docs/model.md §4 (the columns of ``Solution.x``).
+STATE_NAMES: "tuple[str, ...]" = tuple(_rdv.STATE_NAMES)
+#: Input names, in the order of docs/model.md §4 (the columns of ``Solution.u``).
+INPUT_NAMES: "tuple[str, ...]" = tuple(_rdv.INPUT_NAMES)
+#: Constraint names (the keys of ``Solution.constraint_margins``).
+CONSTRAINT_NAMES: "tuple[str, ...]" = tuple(_rdv.CONSTRAINT_NAMES)
 
 
 class Scenario:
@@ -45,7 +48,7 @@ class Scenario:
 
     def __init__(self, text: str, origin: str = "scenario") -> None:
         self._text = text
-        self._params: Dict[str, Any] = json.loads(_rdv.parse_scenario(text, origin))
+        self._params: Dict[str, Any] = _rdv.parse_scenario(text, origin)
 
     @classmethod
     def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
@@ -144,13 +147,13 @@ class Solution:
         self._summary: Dict[str, Any] = dict(data["summary"])
 
     def state(self, name: str) -> Array:
-        """A state column by its SPEC 4 name (``e_x`` ... ``s_G``)."""
+        """A state column by its model.md §4 name (``e_x`` ... ``s_G``)."""
         if name not in STATE_NAMES:
             raise ScenarioError(f"unknown state {name!r}: allowed {', '.join(STATE_NAMES)}")
         return self.x[:, STATE_NAMES.index(name)]
 
     def input(self, name: str) -> Array:
-        """An input column by its SPEC 4 name (``u1`` ... ``u4``)."""
+        """An input column by its model.md §4 name (``u1`` ... ``u4``)."""
         if name not in INPUT_NAMES:
             raise ScenarioError(f"unknown input {name!r}: allowed {', '.join(INPUT_NAMES)}")
         return self.u[:, INPUT_NAMES.index(name)]
@@ -167,7 +170,7 @@ class Solution:
 
     @property
     def cost(self) -> float:
-        """The SPEC 6 objective (barrier excluded)."""
+        """The model.md §6 objective (barrier excluded)."""
         return float(self._summary["cost"])
 
     @property
@@ -183,7 +186,7 @@ class Solution:
 
     @property
     def predicted_rendezvous_time(self) -> float:
-        """``T_r,d`` of SPEC 7 [s]."""
+        """``T_r,d`` of model.md §7 [s]."""
         return float(self._summary["predicted_rendezvous_time_s"])
 
     @property
@@ -213,13 +216,13 @@ class Solution:
         return f"Solution(kaggr={self.kaggr}, status={self.status!r}, cost={self.cost:.6g}, knots={len(self.t)})"
 
 
-def _vector(v: Sequence[Optional[float]]) -> Array:
-    return np.asarray([np.nan if e is None else e for e in v], dtype=np.float64)
+def _vector(v: Any) -> Array:
+    return np.asarray(v, dtype=np.float64)
 
 
-def _matrix(rows: Sequence[Sequence[Optional[float]]], cols: int) -> Array:
-    a = np.asarray([[np.nan if e is None else e for e in r] for r in rows], dtype=np.float64)
-    return a.reshape(len(rows), cols)
+def _matrix(rows: Any, cols: int) -> Array:
+    a = np.asarray(rows, dtype=np.float64)
+    return a.reshape(len(a), cols)
 
 
 def solve(
@@ -245,7 +248,7 @@ def solve(
     native = _rdv.solve(
         scenario.to_toml(), float(kaggr), dt, max_iter, max_time, bool(polish), bool(certify), int(threads)
     )
-    return Solution(json.loads(native.data_json()), native, scenario)
+    return Solution(native.data(), native, scenario)
 
 
 def sweep(scenario: Scenario, kaggrs: Sequence[float]) -> List[Solution]:
@@ -255,7 +258,7 @@ def sweep(scenario: Scenario, kaggrs: Sequence[float]) -> List[Solution]:
 
 def read_mcap(path: "os.PathLike[str] | str") -> Solution:
     """Reads an MCAP log written by ``rdv solve`` (or ``Solution.to_mcap``)."""
-    return Solution(json.loads(_rdv.read_mcap(os.fspath(path))))
+    return Solution(_rdv.read_mcap(os.fspath(path)))
 
 
 def certify(source: "Solution | os.PathLike[str] | str") -> Dict[str, Any]:
@@ -266,5 +269,5 @@ def certify(source: "Solution | os.PathLike[str] | str") -> Dict[str, Any]:
     if isinstance(source, Solution):
         if source._native is None:
             raise ScenarioError("this solution was read from a log: certify the log's path instead")
-        return dict(json.loads(source._native.certify_json()))
-    return dict(json.loads(_rdv.certify_mcap(os.fspath(source))))
+        return dict(source._native.certify())
+    return dict(_rdv.certify_mcap(os.fspath(source)))

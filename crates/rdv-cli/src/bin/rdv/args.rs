@@ -1,0 +1,156 @@
+//! The command line's arguments (clap): one struct per subcommand.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// The `rdv` command line.
+#[derive(Parser)]
+#[command(
+    name = "rdv",
+    version,
+    about = "Optimal UAV-UGV rendezvous trajectories (PRONTO with relaxed barrier)"
+)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Solve a scenario for one aggressiveness index and log the solution to MCAP.
+    Solve(SolveArgs),
+    /// Certify a trajectory for the hard-constrained problem: feasibility, KKT
+    /// conditions with fitted multipliers, second-order check (KKT inertia).
+    Certify(CertifyArgs),
+    /// Solve for several aggressiveness indices and print the paper's comparison table.
+    Sweep(SweepArgs),
+    /// Verify an MCAP log written by rdv and print its summary and channels.
+    Inspect(InspectArgs),
+    /// Print a complete scenario file to start from.
+    Scenario(ScenarioArgs),
+    /// Validate a scenario file.
+    Check(CheckArgs),
+}
+
+/// `rdv solve`
+#[derive(Args)]
+pub struct SolveArgs {
+    /// Scenario file (TOML); default: the built-in straight-line scenario.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Aggressiveness index in [0, 1].
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub kaggr: f64,
+    /// Time step \[s\] (overrides the scenario's).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Output MCAP file; default `SCENARIO_kK.mcap` (for example `straight_k0.50.mcap`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the summary JSON to FILE, or to standard output with `-`.
+    #[arg(long)]
+    pub summary_json: Option<String>,
+    /// Iteration budget.
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// Wall-clock budget \[s\].
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_time: Option<f64>,
+    /// Threads for the solver's per-knot work; 0: one per core. The
+    /// solution is the same to the last bit on any number.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub threads: i64,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Polish the solution by SQP on the hard-constrained problem (clarabel)
+    /// and certify the result; the log and summary hold the polished trajectory.
+    #[arg(long)]
+    pub polish: bool,
+    /// Certify the solution (KKT and second-order check); implied by --polish.
+    #[arg(long)]
+    pub certify: bool,
+}
+
+/// `rdv certify`
+#[derive(Args)]
+pub struct CertifyArgs {
+    /// An MCAP log written by rdv (its scenario, k_aggr and dt are used);
+    /// without it, the scenario is solved first.
+    pub file: Option<PathBuf>,
+    /// Scenario file (TOML) to solve when no log is given; default: the built-in straight-line scenario.
+    #[arg(long, conflicts_with = "file")]
+    pub scenario: Option<PathBuf>,
+    /// Aggressiveness index in [0, 1] when no log is given.
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        allow_negative_numbers = true,
+        conflicts_with = "file"
+    )]
+    pub kaggr: f64,
+    /// Time step \[s\] when no log is given.
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "file")]
+    pub dt: Option<f64>,
+    /// Polish by SQP first and certify the polished trajectory.
+    #[arg(long)]
+    pub polish: bool,
+    /// Write the certificate JSON to FILE, or to standard output with `-`.
+    #[arg(long)]
+    pub json: Option<String>,
+}
+
+/// `rdv sweep`
+#[derive(Args)]
+pub struct SweepArgs {
+    /// Scenario file (TOML); default: the built-in straight-line scenario.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Comma-separated aggressiveness indices.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,0.25,0.5,0.75,1",
+        allow_negative_numbers = true
+    )]
+    pub kaggr: Vec<f64>,
+    /// Write the table as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write one MCAP log per run into this directory.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Time step \[s\].
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Threads for the solver's per-knot work; 0: one per core.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub threads: i64,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `rdv inspect`
+#[derive(Args)]
+pub struct InspectArgs {
+    /// The MCAP file.
+    pub file: PathBuf,
+}
+
+/// `rdv scenario`
+#[derive(Args)]
+pub struct ScenarioArgs {
+    /// Built-in scenario.
+    #[arg(long, default_value = "straight")]
+    pub name: String,
+}
+
+/// `rdv check`
+#[derive(Args)]
+pub struct CheckArgs {
+    /// The scenario file.
+    pub file: PathBuf,
+}

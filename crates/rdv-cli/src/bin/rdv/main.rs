@@ -1,0 +1,66 @@
+//! The `rdv` command line (see README.md and docs/cli.md).
+//!
+//! Exit codes: 0 converged (`certify`: certified local optimum); 3 finished
+//! without convergence (output still written; `certify`: feasible but not
+//! certified); 4 (`certify`) infeasible; 2 bad input; 1 internal error.
+
+mod args;
+mod certify;
+mod inspect;
+mod progress;
+mod scenario;
+mod solve;
+mod sweep;
+
+use args::{Cli, Command};
+use clap::Parser;
+use rdv_cli::error::Error;
+use std::process::ExitCode;
+
+/// Runs a parsed command line.
+fn run(cli: Cli) -> Result<ExitCode, Error> {
+    match cli.command {
+        Command::Solve(a) => solve::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Certify(a) => certify::run(a),
+        Command::Inspect(a) => inspect::run(a),
+        Command::Scenario(a) => scenario::print(a),
+        Command::Check(a) => scenario::check(a),
+    }
+}
+
+/// The exit code of a run that finished: 0 if it converged, else 3.
+fn finished(converged: bool) -> ExitCode {
+    if converged {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(3)
+    }
+}
+
+/// The error for the offline tools in a build without them.
+#[cfg(not(feature = "certify"))]
+fn without_certify() -> Error {
+    Error::Usage(
+        "this rdv was built without the certify feature (the offline certificate and polish)"
+            .to_string(),
+    )
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("rdv: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

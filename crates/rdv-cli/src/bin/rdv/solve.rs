@@ -1,0 +1,77 @@
+//! `rdv solve`: solve a scenario at one `k_aggr`, log it, print its summary.
+
+use crate::args::SolveArgs;
+use crate::progress::Progress;
+use rdv_cli::error::Error;
+use rdv_cli::files::{check_writable, Output};
+use rdv_cli::log::write_mcap;
+use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
+use rdv_cli::scenario_file::ScenarioFile;
+use rdv_cli::solve::{default_file_name, solve_scenario, Solution};
+use rdv_cli::summary::{converged, Summary, Timing};
+use rdv_cli::text::human_summary;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Runs `rdv solve`: every input and output checked before the solve.
+pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
+    let caller = Caller::CommandLine;
+    let k = check_kaggr(a.kaggr, caller)?;
+    let threads = check_threads(a.threads, caller)?;
+    let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from(default_file_name(&file.name, k)));
+    check_writable(&out)?;
+    let summary_out = a.summary_json.as_deref().map(Output::parse);
+    if let Some(o) = &summary_out {
+        o.check()?;
+    }
+    let overrides = Overrides {
+        dt: a.dt,
+        max_iterations: a.max_iter,
+        max_time: a.max_time,
+        threads: Some(threads),
+    };
+    overrides.check(caller)?;
+    let offline = a.polish || a.certify;
+    // fail before the solve if the tools are not built in
+    #[cfg(not(feature = "certify"))]
+    if offline {
+        return Err(crate::without_certify());
+    }
+    let mut progress = Progress::from_quiet(a.quiet).sink();
+    let mut sol = solve_scenario(&file, &text, k, &overrides, caller, &mut *progress)?;
+    if offline {
+        polish_and_certify(&mut sol, a.polish);
+    }
+    write_mcap(&sol, &out)?;
+    let summary = Summary::of(&sol, Timing::Include).to_value();
+    let pretty =
+        serde_json::to_string_pretty(&summary).map_err(|e| Error::Internal(e.to_string()))?;
+    if let Some(o) = &summary_out {
+        o.write(&pretty)?;
+    }
+    let report = format!("{}log             {}\n", human_summary(&sol), out.display());
+    // the summary JSON on standard output keeps it parseable: the report goes to stderr
+    if summary_out.as_ref().is_some_and(Output::is_stdout) {
+        eprint!("{report}");
+    } else {
+        print!("{report}");
+    }
+    Ok(crate::finished(converged(&sol.outcome.status)))
+}
+
+/// Polishes (with `polish`) and certifies a solution.
+#[cfg(feature = "certify")]
+fn polish_and_certify(sol: &mut Solution, polish: bool) {
+    use rdv_cli::certify::CertifyOptions;
+    use rdv_cli::polish::PolishOptions;
+    if polish {
+        sol.polish(&PolishOptions::default());
+    }
+    sol.certify(&CertifyOptions::default());
+}
+
+#[cfg(not(feature = "certify"))]
+fn polish_and_certify(_sol: &mut Solution, _polish: bool) {}

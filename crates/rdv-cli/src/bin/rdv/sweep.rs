@@ -1,0 +1,57 @@
+//! `rdv sweep`: solve at several `k_aggr` and print the comparison table.
+
+use crate::args::SweepArgs;
+use crate::progress::Progress;
+use rdv_cli::error::Error;
+use rdv_cli::files::{check_writable, write_atomic};
+use rdv_cli::log::write_mcap;
+use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
+use rdv_cli::scenario_file::ScenarioFile;
+use rdv_cli::solve::solve_scenario;
+use rdv_cli::summary::converged;
+use rdv_cli::sweep::SweepRow;
+use std::process::ExitCode;
+
+/// Runs `rdv sweep`: a table row per `k_aggr`, a log per run with
+/// `--out-dir`, the table as CSV with `--csv`.
+pub fn run(a: SweepArgs) -> Result<ExitCode, Error> {
+    let caller = Caller::CommandLine;
+    for k in &a.kaggr {
+        check_kaggr(*k, caller)?;
+    }
+    let threads = check_threads(a.threads, caller)?;
+    let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
+    // the log directory first: the CSV may go into it
+    if let Some(d) = &a.out_dir {
+        std::fs::create_dir_all(d).map_err(|e| Error::Io {
+            path: d.display().to_string(),
+            message: e.to_string(),
+        })?;
+    }
+    if let Some(p) = &a.csv {
+        check_writable(p)?;
+    }
+    let overrides = Overrides {
+        dt: a.dt,
+        threads: Some(threads),
+        ..Overrides::default()
+    };
+    let mut csv = vec![SweepRow::CSV_HEADER.to_string()];
+    println!("{}", SweepRow::table_header());
+    let mut all_converged = true;
+    for k in a.kaggr {
+        let mut progress = Progress::from_quiet(a.quiet).sink();
+        let sol = solve_scenario(&file, &text, k, &overrides, caller, &mut *progress)?;
+        all_converged &= converged(&sol.outcome.status);
+        if let Some(d) = &a.out_dir {
+            write_mcap(&sol, &d.join(sol.default_file_name()))?;
+        }
+        let row = SweepRow::of(&sol);
+        csv.push(row.csv());
+        println!("{}", row.table_row());
+    }
+    if let Some(p) = &a.csv {
+        write_atomic(p, (csv.join("\n") + "\n").as_bytes())?;
+    }
+    Ok(crate::finished(all_converged))
+}

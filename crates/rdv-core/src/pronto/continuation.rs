@@ -1,0 +1,269 @@
+//! The barrier continuation (solver.md §2): Newton iterations per stage,
+//! `eps` and `delta` shrinking stage by stage, then `delta` refined until
+//! it is below every margin; and the policy that chooses each direction's
+//! curvature ([`SecondOrderPolicy`]).
+
+use super::duals::BarrierCurvature;
+use super::merit::Value;
+use super::record::{IterationRecord, SolverPhase};
+use super::settings::{Curvature, Settings};
+use super::status::{FailureSite, Status};
+use super::Pronto;
+use crate::problem::StageParams;
+
+/// Iterations taken first-order after a second-order direction was not
+/// positive definite or uphill: the next attempt would most likely fail
+/// too, and each failure costs a second-order pass on top of the
+/// first-order one (solver.md §3).
+const SECOND_ORDER_BACKOFF: usize = 4;
+
+/// Chooses each direction's curvature: first-order at a stage's start,
+/// second-order after `second_order_switch` consecutive short steps (or
+/// after `first_order_iterations` with a switch of 0), first-order again
+/// for [`SECOND_ORDER_BACKOFF`] iterations after a second-order direction
+/// failed; and the barrier's primal-dual curvature in a stage that cut a
+/// step, or follows one that did (solver.md §3).
+pub(super) struct SecondOrderPolicy {
+    second_order: Curvature,
+    switch: usize,
+    first_order_iterations: usize,
+    /// Consecutive steps the line search cut below 1/2, this stage.
+    short_steps: usize,
+    /// Iterations left before the next second-order attempt.
+    backoff: usize,
+    /// The barrier curvature of this stage's directions.
+    barrier: BarrierCurvature,
+    /// Whether this stage cut a step (the next one then starts primal-dual).
+    cut: bool,
+}
+
+impl SecondOrderPolicy {
+    pub(super) fn new(s: &Settings) -> Self {
+        Self {
+            second_order: s.second_order,
+            switch: s.second_order_switch,
+            first_order_iterations: s.first_order_iterations,
+            short_steps: 0,
+            backoff: 0,
+            barrier: BarrierCurvature::Primal,
+            cut: false,
+        }
+    }
+
+    /// A new barrier stage: first-order, primal-dual if the stage before
+    /// cut a step.
+    fn start_stage(&mut self) {
+        self.short_steps = 0;
+        self.backoff = 0;
+        self.barrier = if self.cut {
+            BarrierCurvature::PrimalDual
+        } else {
+            BarrierCurvature::Primal
+        };
+        self.cut = false;
+    }
+
+    /// The curvature of the next direction, at solve iteration `iteration`.
+    pub(super) fn curvature(&mut self, iteration: usize) -> Curvature {
+        let second = self.backoff == 0
+            && if self.switch == 0 {
+                iteration >= self.first_order_iterations
+            } else {
+                self.short_steps >= self.switch
+            };
+        self.backoff = self.backoff.saturating_sub(1);
+        if second {
+            self.second_order
+        } else {
+            Curvature::None
+        }
+    }
+
+    /// The barrier curvature of the next direction.
+    pub(super) fn barrier(&self) -> BarrierCurvature {
+        self.barrier
+    }
+
+    /// A second-order direction failed and its first-order one was taken.
+    pub(super) fn fell_back(&mut self) {
+        self.backoff = SECOND_ORDER_BACKOFF;
+    }
+
+    /// A step of length `gamma` was accepted.
+    fn stepped(&mut self, gamma: f64) {
+        if gamma < 0.5 {
+            self.short_steps += 1;
+            self.barrier = BarrierCurvature::PrimalDual;
+            self.cut = true;
+        } else if self.short_steps < self.switch {
+            self.short_steps = 0;
+        }
+    }
+}
+
+/// How one Newton iteration ended a stage, or did not.
+enum Iterated {
+    /// The stage's tolerance is met: the stage is done.
+    Converged,
+    /// The stage ends early (no decrease left before the last stage, or a
+    /// full step made a nearly converged trajectory feasible).
+    StageDone,
+    /// Go on iterating in this stage.
+    Continue,
+}
+
+/// The stage being iterated: whether it is the last and its tolerance.
+#[derive(Clone, Copy)]
+struct Stage {
+    last: bool,
+    tolerance: f64,
+}
+
+/// The next barrier stage's parameters (solver.md §2): `eps` shrunk by
+/// `eps_factor` but not below `eps_final`, `delta` by `delta_factor`.
+pub(super) fn next_stage(sp: &mut StageParams, s: &Settings, eps_final: f64) {
+    sp.eps = (sp.eps * s.eps_factor).max(eps_final);
+    sp.delta *= s.delta_factor;
+}
+
+impl Pronto<'_, '_, '_> {
+    /// One barrier continuation (solver.md §2): Newton iterations per
+    /// stage, `eps` and `delta` shrinking from `sp` down to `eps_final`,
+    /// then `delta` refined until it is below every margin, from the current
+    /// trajectory, whose value under `sp` is `value`. In the feasibility
+    /// phase the state constraints still violated after a stage turn
+    /// elastic (solver.md §4).
+    pub(super) fn continuation(
+        &mut self,
+        sp: &mut StageParams,
+        mut value: Value,
+        eps_final: f64,
+        (stage_tolerance, last_tolerance): (f64, f64),
+    ) -> Result<Value, Status> {
+        let s = self.s;
+        if !value.merit.is_finite() {
+            let site = FailureSite::Initial;
+            return Err(Status::NumericalFailure { site, knot: 0 });
+        }
+        let mut refinements = 0usize;
+        self.reset_duals(sp);
+        let mut policy = SecondOrderPolicy::new(s);
+        loop {
+            let last = sp.eps <= eps_final * (1.0 + 1e-12);
+            let tolerance = if last {
+                last_tolerance
+            } else {
+                stage_tolerance
+            };
+            let stage = Stage { last, tolerance };
+            policy.start_stage();
+            while let Iterated::Continue = self.iterate(sp, &mut value, &mut policy, stage)? {}
+            if last {
+                if value.smallest_margin > sp.delta || refinements >= s.max_refinements {
+                    return Ok(value);
+                }
+                // a refinement: only delta shrinks
+                refinements += 1;
+                sp.delta *= s.delta_factor;
+            } else {
+                next_stage(sp, s, eps_final);
+            }
+            self.stage += 1;
+            if self.phase == SolverPhase::Feasibility {
+                self.mark_violations();
+            }
+            value = self.revalue(sp);
+        }
+    }
+
+    /// One Newton iteration of a stage: direction, convergence and budget
+    /// checks, line search, multipliers, acceptance and its record.
+    fn iterate(
+        &mut self,
+        sp: &StageParams,
+        value: &mut Value,
+        policy: &mut SecondOrderPolicy,
+        stage: Stage,
+    ) -> Result<Iterated, Status> {
+        let s = self.s;
+        let t_start = self.elapsed();
+        let (dh, curvature) = self.search_direction(sp, policy)?;
+        let t_direction = self.elapsed();
+        self.timing.direction += t_direction - t_start;
+        let decrement = -dh;
+        self.decrement = decrement;
+        let scale = value.merit.abs().max(1.0);
+        // an intermediate stage ends early only on a feasible trajectory: a
+        // violation left behind meets the next stage's smaller delta, whose
+        // quadratic branch is (1/delta_factor)^2 stiffer, and the steps stall
+        let within = decrement <= stage.tolerance * scale;
+        let converged = within
+            && (stage.last
+                || decrement <= s.feasibility_tolerance * scale
+                || value.smallest_margin >= 0.0);
+        if converged {
+            return Ok(Iterated::Converged);
+        }
+        if self.iteration >= s.max_iterations {
+            return Err(Status::IterationLimit);
+        }
+        if self.elapsed() > s.max_time {
+            return Err(Status::TimeLimit);
+        }
+        let accepted = self.line_search(sp, value.merit, dh);
+        self.timing.line_search += self.elapsed() - t_direction;
+        let Some((gamma, trial)) = accepted else {
+            // no decrease left at round-off level
+            return if stage.last {
+                Err(Status::Stalled)
+            } else {
+                Ok(Iterated::StageDone)
+            };
+        };
+        self.update_duals(sp, gamma);
+        self.accept();
+        policy.stepped(gamma);
+        *value = trial;
+        self.record(sp, value, decrement, gamma, curvature);
+        // an intermediate stage that had converged but for a violation ends
+        // once a full step has made the trajectory feasible: the check's
+        // direction would pass (solver.md §2)
+        if !stage.last && within && gamma == 1.0 && value.smallest_margin >= 0.0 {
+            return Ok(Iterated::StageDone);
+        }
+        Ok(Iterated::Continue)
+    }
+
+    /// Logs an accepted iteration (in the workspace's log while it has
+    /// room, and to the environment) and counts it.
+    fn record(
+        &mut self,
+        sp: &StageParams,
+        value: &Value,
+        decrement: f64,
+        gamma: f64,
+        curvature: Curvature,
+    ) {
+        let rec = IterationRecord {
+            iteration: self.iteration,
+            phase: self.phase,
+            stage: self.stage,
+            eps: sp.eps,
+            delta: sp.delta,
+            cost: value.cost,
+            barrier: value.barrier,
+            decrement,
+            step: gamma,
+            first_order: curvature == Curvature::None,
+            worst_violation: value.worst_violation,
+            elapsed: self.elapsed(),
+            knots: self.n + 1,
+        };
+        if let Some(slot) = self.log.get_mut(self.log_len) {
+            *slot = rec;
+            self.log_len += 1;
+        }
+        self.env.iteration(&rec);
+        self.iteration += 1;
+    }
+}
