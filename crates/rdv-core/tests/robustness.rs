@@ -7,6 +7,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
 use proptest::prelude::*;
 use rdv_core::model::state;
 use rdv_core::problem::Problem;
@@ -14,21 +15,10 @@ use rdv_core::pronto::{solve, IterationRecord, Knot, Settings, Silent, Status, W
 use rdv_core::scenario::Scenario;
 use rdv_core::solution::dynamics_gap;
 use rdv_core::wind::Wind;
-use std::sync::OnceLock;
 
 /// The straight k_aggr 0.5 plan the replanning properties start from.
 fn plan() -> &'static (Problem, Vec<Knot>) {
-    static PLAN: OnceLock<(Problem, Vec<Knot>)> = OnceLock::new();
-    PLAN.get_or_init(|| {
-        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
-        let mut knots = vec![Knot::default(); p.knots()];
-        let mut ws = Workspace::new(&mut knots, &mut []);
-        assert_eq!(
-            solve(&p, &Settings::default(), &mut ws, &mut Silent).status,
-            Status::Converged
-        );
-        (p, knots)
-    })
+    common::solve::straight_plan()
 }
 
 /// Solves `p` from `knots` (warm-started with `warm`) on a budget that keeps
@@ -112,21 +102,51 @@ proptest! {
         let (x, u) = (planned[k].plan.x.into(), planned[k].plan.u.into());
         prop_assert_eq!(p.model.retrim(&w, &x, &u), u);
     }
+}
 
-    #[test]
-    fn non_finite_numbers_are_rejected(which in 0usize..8, bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]) {
-        let mut sc = Scenario::straight();
-        let field = match which {
-            0 => { sc.wind.north = bad; "wind.north" }
-            1 => { sc.uav.mass = bad; "uav.mass" }
-            2 => { sc.uav0.position[2] = bad; "uav0.down" }
-            3 => { sc.dt = bad; "dt" }
-            4 => { sc.limits.roll_max = bad; "limits.roll_max" }
-            5 => { sc.weights.q[3] = bad; "weights.q[3]" }
-            6 => { sc.v_f = bad; "v_f" }
-            _ => { sc.s_f = bad; "s_f" }
-        };
-        let e = Problem::new(&sc, 0.5).unwrap_err();
-        prop_assert_eq!(e.field, field);
+/// Every kind of non-finite number, in every kind of field, is refused by name
+/// (exhaustive: 8 fields x 3 values, not a random sample).
+#[test]
+fn non_finite_numbers_are_rejected() {
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for which in 0..8 {
+            let mut sc = Scenario::straight();
+            let field = match which {
+                0 => {
+                    sc.wind.north = bad;
+                    ("wind.north", None)
+                }
+                1 => {
+                    sc.uav.mass = bad;
+                    ("uav.mass", None)
+                }
+                2 => {
+                    sc.uav0.position[2] = bad;
+                    ("uav0.down", None)
+                }
+                3 => {
+                    sc.dt = bad;
+                    ("dt", None)
+                }
+                4 => {
+                    sc.limits.roll_max = bad;
+                    ("limits.roll_max", None)
+                }
+                5 => {
+                    sc.weights.q[3] = bad;
+                    ("weights.q", Some(3))
+                }
+                6 => {
+                    sc.v_f = bad;
+                    ("v_f", None)
+                }
+                _ => {
+                    sc.s_f = bad;
+                    ("s_f", None)
+                }
+            };
+            let e = Problem::new(&sc, 0.5).unwrap_err();
+            assert_eq!((e.field, e.index), field, "{bad} in field {which}");
+        }
     }
 }

@@ -41,3 +41,17 @@ pub fn run_problem(problem: Problem, settings: &Settings, env: &mut dyn Environm
 pub fn solved(sc: &Scenario, k_aggr: f64) -> Solved {
     run(sc, k_aggr, &Settings::default(), &mut Silent)
 }
+
+/// Straight `k_aggr = 0.5` solved once per test binary: the problem and its
+/// converged plan.
+pub fn straight_plan() -> &'static (Problem, Vec<Knot>) {
+    static PLAN: std::sync::OnceLock<(Problem, Vec<Knot>)> = std::sync::OnceLock::new();
+    PLAN.get_or_init(|| {
+        let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+        let mut knots = vec![Knot::default(); p.knots()];
+        let mut ws = Workspace::new(&mut knots, &mut []);
+        let status = solve(&p, &Settings::default(), &mut ws, &mut Silent).status;
+        assert_eq!(status, rdv_core::pronto::Status::Converged);
+        (p, knots)
+    })
+}
