@@ -23,7 +23,8 @@ use rdv_core::model::state;
 use rdv_core::parallel::Pool;
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{
-    solve, Environment, IterationRecord, Knot, KnotSweep, KnotWork, Settings, Workspace,
+    solve, solve_real_time, Environment, IterationRecord, Knot, KnotSweep, KnotWork, Settings,
+    Workspace,
 };
 use rdv_core::scenario::Scenario;
 use std::time::{Duration, Instant};
@@ -209,5 +210,50 @@ fn last_stage_iteration(log: &[IterationRecord], eps_final: f64) -> f64 {
     times.iter().sum::<f64>() / times.len() as f64
 }
 
-criterion_group!(benches, bench_solves, bench_iteration, bench_replans);
+/// The onboard loop's real-time replan (solver.md §8): one Newton step at
+/// the last stage from the plan shifted a second, after a small disturbance
+/// of the state (0.2 m, 0.05 m/s) and after a wind change (north 0.5 m/s,
+/// retrimmed), on one thread.
+fn bench_real_time(c: &mut Criterion) {
+    let settings = Settings::default();
+    let one = Pool::new(1).unwrap();
+    let mut log = vec![IterationRecord::default(); 16];
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let mut plan = vec![Knot::default(); p.knots()];
+    solve_into(&p, &settings, &mut plan, &mut log, &one);
+    let ahead = 10;
+    let mut g = c.benchmark_group("replan_real_time");
+    g.sample_size(20);
+    for (name, higher, slower, wind) in [("state", 0.2, 0.05, 0.0), ("wind", 0.0, 0.0, 0.5)] {
+        let mut x = plan[ahead].plan.x;
+        x[state::EZ] -= higher;
+        x[state::EV] -= slower;
+        let mut p2 = p.advance(ahead, &x).unwrap();
+        p2.model.wind.north += wind;
+        let mut shifted = plan.clone();
+        let mut ws = Workspace::new(&mut shifted, &mut []);
+        ws.shift(ahead);
+        ws.retrim(&p.model, &p2.model.wind);
+        g.bench_function(name, |b| {
+            b.iter_batched_ref(
+                || shifted.clone(),
+                |k| {
+                    let mut ws = Workspace::new(k, &mut log);
+                    solve_real_time(&p2, &settings, 1, &mut ws, &mut Clock(Instant::now(), &one))
+                        .iterations
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_solves,
+    bench_iteration,
+    bench_replans,
+    bench_real_time
+);
 criterion_main!(benches);

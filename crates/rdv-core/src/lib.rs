@@ -47,6 +47,7 @@ pub mod constraints;
 pub mod desired;
 pub mod initial;
 pub mod model;
+pub mod onboard;
 #[cfg(feature = "parallel")]
 pub mod parallel;
 pub mod params;

@@ -109,3 +109,76 @@ fn replanning_allocates_nothing() {
     assert!(out.feasibility_iterations > 0, "{out:?}");
     assert_eq!(after - before, 0, "allocations during the replan");
 }
+
+/// A whole flight of the onboard loop allocates nothing: its first plan,
+/// then at the control rate every command, monitor check and replan (real
+/// time, one Newton step a second) until the UAV is on the ground, then an
+/// abort and two seconds of the go-around's climb-out. The
+/// truth here is the error dynamics themselves, integrated by RK4 at the
+/// control step, in a wind 0.5 m/s off the plan's (the estimate is the
+/// truth: what is counted is the loop).
+#[test]
+fn an_onboard_flight_allocates_nothing() {
+    use rdv_core::onboard::{LoopMemory, LoopSettings, Mode, OnboardLoop};
+    let p = Problem::new(&Scenario::straight(), 0.5).expect("valid");
+    let (mut plan, mut spare) = (
+        vec![Knot::default(); p.knots()],
+        vec![Knot::default(); p.knots()],
+    );
+    let mut log = vec![IterationRecord::default(); 64];
+    let memory = LoopMemory {
+        plan: &mut plan,
+        spare: &mut spare,
+        log: &mut log,
+    };
+    let settings = LoopSettings::default();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTED.with(|c| c.set(true));
+    let (mut onboard, first) =
+        OnboardLoop::new(p, Settings::default(), settings, memory, &mut Silent)
+            .expect("first plan");
+    COUNTED.with(|c| c.set(false));
+    assert_eq!(first.status, Status::Converged);
+    let mut truth = p.model;
+    truth.wind.north += 0.5;
+    let dt = 1.0 / settings.control_rate;
+    let mut x = p.x0;
+    let (mut replans, mut steps) = (0, 0);
+    for i in 0.. {
+        let t = i as f64 * dt;
+        COUNTED.with(|c| c.set(true));
+        if onboard.replan_due(t) {
+            let r = onboard.replan(t, &x, &truth.wind, &mut Silent);
+            replans += usize::from(r.used);
+        }
+        let mode = onboard.monitor(t, &x);
+        let u = onboard.command(t, &x, &truth.wind).u;
+        COUNTED.with(|c| c.set(false));
+        x = rdv_core::rk4::step(&truth, &x, &u, dt);
+        steps += 1;
+        if x[state::EZ] >= -0.1 && t > p.descent.spec.t_m
+            || mode != Mode::Tracking
+            || t > p.time(p.steps)
+        {
+            break;
+        }
+    }
+    assert!(x[state::EZ] >= -0.1, "the flight ends on the ground");
+    // and a commanded go-around: the abort and two seconds of climb-out
+    let t = p.time(p.steps);
+    COUNTED.with(|c| c.set(true));
+    onboard.abort(t);
+    for k in 0..100 {
+        let u = onboard.command(t + k as f64 * dt, &x, &truth.wind).u;
+        x = rdv_core::rk4::step(&truth, &x, &u, dt);
+    }
+    let mode = onboard.monitor(t + 2.0, &x);
+    COUNTED.with(|c| c.set(false));
+    assert!(matches!(mode, Mode::GoAround { .. }), "{mode:?}");
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(
+        replans > 50 && steps > 3000,
+        "{replans} replans, {steps} steps"
+    );
+    assert_eq!(after - before, 0, "allocations in the loop's calls");
+}

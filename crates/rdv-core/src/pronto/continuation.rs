@@ -102,7 +102,7 @@ impl SecondOrderPolicy {
 }
 
 /// How one Newton iteration ended a stage, or did not.
-enum Iterated {
+pub(super) enum Iterated {
     /// The stage's tolerance is met: the stage is done.
     Converged,
     /// The stage ends early (no decrease left before the last stage, or a
@@ -114,9 +114,9 @@ enum Iterated {
 
 /// The stage being iterated: whether it is the last and its tolerance.
 #[derive(Clone, Copy)]
-struct Stage {
-    last: bool,
-    tolerance: f64,
+pub(super) struct Stage {
+    pub(super) last: bool,
+    pub(super) tolerance: f64,
 }
 
 /// The next barrier stage's parameters (solver.md §2): `eps` shrunk by
@@ -178,7 +178,7 @@ impl Pronto<'_, '_, '_> {
 
     /// One Newton iteration of a stage: direction, convergence and budget
     /// checks, line search, multipliers, acceptance and its record.
-    fn iterate(
+    pub(super) fn iterate(
         &mut self,
         sp: &StageParams,
         value: &mut Value,

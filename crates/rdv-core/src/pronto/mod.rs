@@ -25,6 +25,7 @@ pub mod environment;
 mod feasibility;
 mod line_search;
 mod merit;
+mod real_time;
 pub mod record;
 mod riccati;
 pub mod settings;
@@ -36,6 +37,7 @@ pub mod workspace;
 mod tests;
 
 pub use environment::{Environment, KnotSweep, KnotWork, Silent};
+pub use real_time::solve_real_time;
 pub use record::{IterationRecord, SolverPhase};
 pub use settings::{Curvature, Settings};
 pub use status::{FailureSite, Outcome, Status, Timing};
@@ -75,6 +77,10 @@ struct Pronto<'p, 'w, 'e> {
     /// only while the repair's window phase runs; the problem's own
     /// otherwise.
     window_end: Option<CostToGo>,
+    /// The value of the current trajectory when a budget ended the solve
+    /// right after an evaluation of it (a real-time iteration's end), so
+    /// that [`Pronto::finish`] need not evaluate it again.
+    last_value: Option<Value>,
 }
 
 /// Where the optimisation's continuation starts.
@@ -129,6 +135,7 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             linearised: None,
             regulator: None,
             window_end: None,
+            last_value: None,
         }
     }
 
@@ -200,6 +207,70 @@ fn first_stage(s: &Settings) -> StageParams {
     }
 }
 
+/// An outcome with nothing computed yet, at the first stage's barrier.
+fn unsolved(settings: &Settings) -> Outcome {
+    Outcome {
+        eps: settings.eps_initial,
+        delta: settings.delta_initial,
+        ..Outcome::nothing(Status::Converged)
+    }
+}
+
+/// Checks the workspace's size and the settings, and readies the workspace
+/// for a solve of `problem`.
+fn check_setup(
+    problem: &Problem,
+    settings: &Settings,
+    workspace: &mut Workspace<'_>,
+) -> Result<(), Status> {
+    let n = problem.steps;
+    if workspace.knots.len() < n + 1 {
+        return Err(Status::InvalidSetup(
+            "workspace has fewer knots than the problem",
+        ));
+    }
+    if let Err(e) = settings.validate() {
+        return Err(Status::InvalidSetup(e.field));
+    }
+    workspace.used = n + 1;
+    workspace.log_len = 0;
+    Ok(())
+}
+
+impl Pronto<'_, '_, '_> {
+    /// The outcome of a solve that ended with `result` at the stage `sp`:
+    /// its value, or after a failure or a budget the current trajectory's;
+    /// and the number of iterations the log kept.
+    fn finish(
+        mut self,
+        mut out: Outcome,
+        sp: &StageParams,
+        result: Result<Value, Status>,
+    ) -> (Outcome, usize) {
+        // the continuation ends with the value of the trajectory it leaves
+        let value = match result {
+            Ok(value) => value,
+            Err(status) => {
+                out.status = status;
+                match self.last_value {
+                    Some(value) => value,
+                    None => self.evaluate(sp, Which::Current),
+                }
+            }
+        };
+        out.iterations = self.iteration;
+        out.stages = self.stage + 1;
+        out.cost = value.cost;
+        out.barrier = value.barrier;
+        out.decrement = self.decrement;
+        out.eps = sp.eps;
+        out.delta = sp.delta;
+        out.elapsed = self.elapsed();
+        out.timing = self.timing;
+        (out, self.log_len)
+    }
+}
+
 /// Solves `problem` with `settings` in `workspace`, reading the clock and
 /// reporting progress through `env` (docs/solver.md).
 ///
@@ -217,30 +288,11 @@ pub fn solve(
     env: &mut dyn Environment,
 ) -> Outcome {
     let t0 = env.now();
-    let mut out = Outcome {
-        status: Status::Converged,
-        iterations: 0,
-        feasibility_iterations: 0,
-        stages: 0,
-        cost: f64::NAN,
-        barrier: f64::NAN,
-        decrement: f64::NAN,
-        eps: settings.eps_initial,
-        delta: settings.delta_initial,
-        elapsed: 0.0,
-        timing: Timing::default(),
-    };
-    let n = problem.steps;
-    if workspace.knots.len() < n + 1 {
-        out.status = Status::InvalidSetup("workspace has fewer knots than the problem");
+    let mut out = unsolved(settings);
+    if let Err(status) = check_setup(problem, settings, workspace) {
+        out.status = status;
         return out;
     }
-    if let Err(e) = settings.validate() {
-        out.status = Status::InvalidSetup(e.field);
-        return out;
-    }
-    workspace.used = n + 1;
-    workspace.log_len = 0;
     let mut solver = Pronto::new(problem, settings, workspace, env, t0);
     solver.set_desired();
     let warm = settings.warm_start && solver.project_stored();
@@ -259,23 +311,7 @@ pub fn solve(
     };
     out.feasibility_iterations = solver.iteration;
     let result = start.and_then(|start| solver.optimise(&mut sp, start));
-    // the continuation ends with the value of the trajectory it leaves
-    let value = match result {
-        Ok(value) => value,
-        Err(status) => {
-            out.status = status;
-            solver.evaluate(&sp, Which::Current)
-        }
-    };
-    out.iterations = solver.iteration;
-    out.stages = solver.stage + 1;
-    out.cost = value.cost;
-    out.barrier = value.barrier;
-    out.decrement = solver.decrement;
-    out.eps = sp.eps;
-    out.delta = sp.delta;
-    out.elapsed = solver.elapsed();
-    out.timing = solver.timing;
-    workspace.log_len = solver.log_len;
+    let (out, logged) = solver.finish(out, &sp, result);
+    workspace.log_len = logged;
     out
 }

@@ -90,3 +90,23 @@ pub struct Outcome {
     /// Where the time went.
     pub timing: Timing,
 }
+
+impl Outcome {
+    /// An outcome with `status` and nothing computed: no iterations, the
+    /// values NaN.
+    pub fn nothing(status: Status) -> Self {
+        Self {
+            status,
+            iterations: 0,
+            feasibility_iterations: 0,
+            stages: 0,
+            cost: f64::NAN,
+            barrier: f64::NAN,
+            decrement: f64::NAN,
+            eps: f64::NAN,
+            delta: f64::NAN,
+            elapsed: 0.0,
+            timing: Timing::default(),
+        }
+    }
+}

@@ -1,0 +1,391 @@
+//! The onboard loop ([`OnboardLoop`], solver.md §8): the plan in force is
+//! tracked at the control rate; every replan period a new plan is solved
+//! from the estimated state into a second buffer and, if usable, takes
+//! over; the safety monitor aborts the landing into a go-around when the
+//! plan predicts a miss below the decision height or replanning keeps
+//! failing. All memory is the caller's; nothing allocates.
+
+use super::go_around::climb_out;
+use super::monitor::{check, predict, Miss, Prediction};
+use super::settings::{LoopSettings, Replanning};
+use super::tracking::track;
+use crate::model::state;
+use crate::problem::Problem;
+use crate::pronto::{
+    solve, solve_real_time, Environment, IterationRecord, Knot, Outcome, Settings, Status,
+    Workspace,
+};
+use crate::rk4::{Input, State};
+use crate::wind::Wind;
+
+/// Why a landing was aborted.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AbortReason {
+    /// Below the decision height the plan predicted this miss.
+    PredictedMiss(Miss),
+    /// This many replans in a row failed.
+    ReplanFailures(usize),
+    /// The caller aborted (for example: telemetry lost).
+    Commanded,
+}
+
+impl AbortReason {
+    /// Short lowercase name (`predicted_miss`, `replan_failures`, `commanded`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            AbortReason::PredictedMiss(_) => "predicted_miss",
+            AbortReason::ReplanFailures(_) => "replan_failures",
+            AbortReason::Commanded => "commanded",
+        }
+    }
+}
+
+/// What the loop is doing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// Tracking the plan in force.
+    Tracking,
+    /// Climbing out of an aborted landing (latched).
+    GoAround {
+        /// Why.
+        reason: AbortReason,
+        /// When it began \[s\].
+        since: f64,
+    },
+}
+
+/// One replan and what became of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplanReport {
+    /// When \[s\] (a knot time of the plan it replaced).
+    pub time: f64,
+    /// The solver's outcome.
+    pub outcome: Outcome,
+    /// Wall-clock time the replan took \[s\] (0 without a clock).
+    pub solve_time: f64,
+    /// Whether its plan took over.
+    pub used: bool,
+    /// Whether it ran out of its deadline.
+    pub deadline_missed: bool,
+}
+
+/// Counts over the loop's replans.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ReplanStats {
+    /// Replans made.
+    pub replans: usize,
+    /// Of which their plan took over.
+    pub used: usize,
+    /// Replans that missed their deadline (the previous plan stayed).
+    pub deadline_misses: usize,
+    /// Replans without a usable plan (the previous plan stayed).
+    pub failures: usize,
+    /// Failures (misses included) in a row, now.
+    pub consecutive_failures: usize,
+}
+
+/// Why the loop could not start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LoopError {
+    /// A setting out of range (named).
+    Settings(crate::validate::InputError),
+    /// The two plan buffers are smaller than the problem.
+    Memory,
+    /// The first plan's solve ended with this status.
+    FirstPlan(Status),
+}
+
+/// The caller's memory for the loop: two plan buffers of at least
+/// `problem.knots()` knots each, and a log.
+pub struct LoopMemory<'m> {
+    /// The plan in force (at first: the first plan).
+    pub plan: &'m mut [Knot],
+    /// Where a replan solves.
+    pub spare: &'m mut [Knot],
+    /// The solver's iteration log (may be empty).
+    pub log: &'m mut [IterationRecord],
+}
+
+/// The command of one control step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// Inputs for both vehicles (model.md §4).
+    pub u: Input,
+    /// The loop's mode.
+    pub mode: Mode,
+}
+
+/// The onboard loop.
+pub struct OnboardLoop<'m> {
+    settings: LoopSettings,
+    solver: Settings,
+    problem: Problem,
+    memory: LoopMemory<'m>,
+    mode: Mode,
+    stats: ReplanStats,
+    prediction: Prediction,
+}
+
+impl<'m> OnboardLoop<'m> {
+    /// A loop flying `problem` (from its initial state), whose first plan
+    /// is solved now, cold, with `solver`'s settings; replans warm-start
+    /// from it.
+    pub fn new(
+        problem: Problem,
+        solver: Settings,
+        settings: LoopSettings,
+        memory: LoopMemory<'m>,
+        env: &mut dyn Environment,
+    ) -> Result<(Self, Outcome), LoopError> {
+        settings.validate(problem.dt).map_err(LoopError::Settings)?;
+        let n = problem.knots();
+        if memory.plan.len() < n || memory.spare.len() < n {
+            return Err(LoopError::Memory);
+        }
+        let mut this = Self {
+            settings,
+            solver: Settings {
+                warm_start: false,
+                ..solver
+            },
+            problem,
+            memory,
+            mode: Mode::Tracking,
+            stats: ReplanStats::default(),
+            prediction: Prediction {
+                rendezvous: None,
+                sink_rate: f64::NAN,
+            },
+        };
+        let mem = &mut this.memory;
+        let mut ws = Workspace::new(mem.plan, mem.log);
+        let outcome = solve(&this.problem, &this.solver, &mut ws, env);
+        if !flyable(&outcome.status) {
+            return Err(LoopError::FirstPlan(outcome.status));
+        }
+        this.prediction = predict(&this.problem, this.plan());
+        Ok((this, outcome))
+    }
+
+    /// The plan in force: its problem (the clock starts at
+    /// `problem.start_time`) and its knots.
+    pub fn plan(&self) -> &[Knot] {
+        self.memory.plan.get(..self.problem.knots()).unwrap_or(&[])
+    }
+
+    /// The problem of the plan in force.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The loop's mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The replans' counts.
+    pub fn stats(&self) -> ReplanStats {
+        self.stats
+    }
+
+    /// The touchdown the plan in force predicts.
+    pub fn prediction(&self) -> Prediction {
+        self.prediction
+    }
+
+    /// The command at time `t` \[s\] for the estimated error state `x` and
+    /// wind `wind`: tracking the plan, or the go-around's climb-out.
+    pub fn command(&self, t: f64, x: &State, wind: &Wind) -> Command {
+        let u = match self.mode {
+            Mode::Tracking => track(&self.problem, self.plan(), t, x),
+            Mode::GoAround { .. } => {
+                let p = &self.problem;
+                climb_out(&p.model, &p.limits, &self.settings.go_around, x, wind)
+            }
+        };
+        Command { u, mode: self.mode }
+    }
+
+    /// Whether a replan is due at time `t` \[s\]: tracking, replanning on,
+    /// `t` at a whole replan period into the plan in force, and the plan
+    /// not at its end.
+    pub fn replan_due(&self, t: f64) -> bool {
+        if self.settings.replanning == Replanning::Off || self.mode != Mode::Tracking {
+            return false;
+        }
+        let p = &self.problem;
+        let period = self.settings.replan_steps(p.dt);
+        let s = (t - p.start_time) / p.dt;
+        let k = libm::round(s);
+        libm::fabs(s - k) < 1e-6
+            && k >= period as f64
+            && (k as usize) < p.steps
+            && (k as usize) % period == 0
+    }
+
+    /// Replans at time `t` \[s\] (see [`Self::replan_due`]) from the
+    /// estimated error state `x` and wind `wind`, the deadline through
+    /// `env`'s clock; the new plan takes over if usable.
+    pub fn replan(
+        &mut self,
+        t: f64,
+        x: &State,
+        wind: &Wind,
+        env: &mut dyn Environment,
+    ) -> ReplanReport {
+        let start = env.now();
+        let p = self.problem;
+        let k = libm::round((t - p.start_time) / p.dt).max(0.0) as usize;
+        let report = match p.advance(k, x) {
+            Ok(mut next) => {
+                next.model.wind = *wind;
+                let outcome = self.solve_into_spare(&p, &next, k, env);
+                let used = self.usable(&outcome);
+                if used {
+                    core::mem::swap(&mut self.memory.plan, &mut self.memory.spare);
+                    self.problem = next;
+                    self.prediction = predict(&self.problem, self.plan());
+                }
+                ReplanReport {
+                    time: t,
+                    outcome,
+                    solve_time: 0.0,
+                    used,
+                    deadline_missed: outcome.status == Status::TimeLimit,
+                }
+            }
+            Err(_) => ReplanReport {
+                time: t,
+                outcome: Outcome::nothing(Status::InvalidSetup(
+                    "replan state or time out of range",
+                )),
+                solve_time: 0.0,
+                used: false,
+                deadline_missed: false,
+            },
+        };
+        let solve_time = match (start, env.now()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        };
+        self.count(&report);
+        ReplanReport {
+            solve_time,
+            ..report
+        }
+    }
+
+    /// The replan's solve: the plan in force copied into the spare buffer,
+    /// shifted `k` knots, retrimmed if the wind changed, then solved.
+    fn solve_into_spare(
+        &mut self,
+        planned: &Problem,
+        next: &Problem,
+        k: usize,
+        env: &mut dyn Environment,
+    ) -> Outcome {
+        let n = planned.knots();
+        let mem = &mut self.memory;
+        if let (Some(dst), Some(src)) = (mem.spare.get_mut(..n), mem.plan.get(..n)) {
+            dst.copy_from_slice(src);
+        }
+        let mut ws = Workspace::new(mem.spare.get_mut(..n).unwrap_or(&mut []), mem.log);
+        ws.shift(k);
+        if next.model.wind != planned.model.wind {
+            ws.retrim(&planned.model, &next.model.wind);
+        }
+        let settings = Settings {
+            max_time: self.settings.deadline,
+            ..self.solver
+        };
+        match self.settings.replanning {
+            Replanning::RealTime { iterations } => {
+                solve_real_time(next, &settings, iterations, &mut ws, env)
+            }
+            Replanning::Full | Replanning::Off => {
+                let warm = Settings {
+                    warm_start: true,
+                    ..settings
+                };
+                solve(next, &warm, &mut ws, env)
+            }
+        }
+    }
+
+    fn count(&mut self, r: &ReplanReport) {
+        let s = &mut self.stats;
+        s.replans += 1;
+        if r.used {
+            s.used += 1;
+            s.consecutive_failures = 0;
+        } else {
+            s.consecutive_failures += 1;
+            if r.deadline_missed {
+                s.deadline_misses += 1;
+            } else {
+                s.failures += 1;
+            }
+        }
+    }
+
+    /// The safety monitor at time `t` \[s\] for the estimated error state
+    /// `x`: aborts the landing (a latched go-around) if replanning failed
+    /// too often, or if between the decision height and the commit height
+    /// the plan in force predicts a miss. Returns the mode.
+    pub fn monitor(&mut self, t: f64, x: &State) -> Mode {
+        if self.mode != Mode::Tracking {
+            return self.mode;
+        }
+        let failures = self.stats.consecutive_failures;
+        let height = -x.get(state::EZ).copied().unwrap_or(f64::NAN);
+        let reason = if failures >= self.settings.max_failed_replans {
+            Some(AbortReason::ReplanFailures(failures))
+        } else if height < self.settings.decision_height && height >= self.settings.commit_height {
+            let pr = &self.prediction;
+            check(
+                pr.rendezvous.as_ref(),
+                pr.sink_rate,
+                &self.settings.touchdown,
+            )
+            .map(AbortReason::PredictedMiss)
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            self.mode = Mode::GoAround { reason, since: t };
+        }
+        self.mode
+    }
+
+    /// Aborts the landing now (for example when telemetry is lost).
+    pub fn abort(&mut self, t: f64) {
+        if self.mode == Mode::Tracking {
+            self.mode = Mode::GoAround {
+                reason: AbortReason::Commanded,
+                since: t,
+            };
+        }
+    }
+}
+
+/// Whether a solve's trajectory may be flown: converged, or a budget's best
+/// so far (a real-time iteration's normal end).
+fn flyable(status: &Status) -> bool {
+    matches!(status, Status::Converged | Status::IterationLimit)
+}
+
+impl OnboardLoop<'_> {
+    /// Whether a replan's plan takes over: flyable, and for real-time
+    /// iterations a decrement within [`LoopSettings::max_relative_decrement`]
+    /// of the merit.
+    fn usable(&self, o: &Outcome) -> bool {
+        let near = match self.settings.replanning {
+            Replanning::RealTime { .. } => {
+                let merit = (o.cost + o.barrier).abs().max(1.0);
+                o.decrement <= self.settings.max_relative_decrement * merit
+            }
+            _ => true,
+        };
+        flyable(&o.status) && near
+    }
+}

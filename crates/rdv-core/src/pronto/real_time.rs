@@ -1,0 +1,102 @@
+//! Real-time iterations (solver.md §8): a replan that takes a fixed number
+//! of Newton steps at the last barrier stage from the stored plan, so that
+//! its time is bounded and nearly constant. No repair window and no
+//! feasibility phase: the relaxed barrier keeps an infeasible projection's
+//! merit finite, and each step moves it back towards the constraints.
+
+use super::continuation::{Iterated, SecondOrderPolicy, Stage};
+use super::merit::Which;
+use super::record::SolverPhase;
+use super::{check_setup, first_stage, unsolved, Environment, FailureSite};
+use super::{Outcome, Pronto, Settings, Status, Workspace};
+use crate::problem::Problem;
+
+/// Solves `problem` by `iterations` Newton steps at the last barrier stage
+/// from the trajectory in `workspace` (a shifted, possibly retrimmed plan,
+/// see [`Workspace::shift`]), projected from the new initial state with the
+/// stored regulator gains (solver.md §8).
+///
+/// Returns [`Status::IterationLimit`] after the steps (the expected end:
+/// the trajectory is the best one so far, dynamically feasible),
+/// [`Status::Converged`] if a step's decrement was already within the
+/// tolerance, [`Status::TimeLimit`] when `settings.max_time` (the replan's
+/// deadline, through `env`'s clock) ran out first, or a failure. With no
+/// usable stored plan (a projection that leaves the finite numbers) the
+/// workspace holds the initial trajectory of model.md §8 and the status is
+/// a numerical failure at the start. `settings.warm_start` is ignored.
+pub fn solve_real_time(
+    problem: &Problem,
+    settings: &Settings,
+    iterations: usize,
+    workspace: &mut Workspace<'_>,
+    env: &mut dyn Environment,
+) -> Outcome {
+    let t0 = env.now();
+    let mut out = unsolved(settings);
+    if iterations == 0 {
+        out.status = Status::InvalidSetup("real-time iterations: at least 1");
+        return out;
+    }
+    if let Err(status) = check_setup(problem, settings, workspace) {
+        out.status = status;
+        return out;
+    }
+    let mut solver = Pronto::new(problem, settings, workspace, env, t0);
+    solver.set_desired();
+    if !solver.project_stored() {
+        solver.cold_start();
+        let site = FailureSite::Initial;
+        let status = Status::NumericalFailure { site, knot: 0 };
+        let (out, logged) = solver.finish(out, &first_stage(settings), Err(status));
+        workspace.log_len = logged;
+        return out;
+    }
+    solver.accept();
+    let mut sp = first_stage(settings);
+    sp.eps = settings.eps_final;
+    // the margins do not depend on delta: evaluate, choose it, revalue
+    let margin = solver.evaluate(&sp, Which::Current).smallest_margin;
+    sp.delta = if margin > 0.0 {
+        (0.5 * margin).min(settings.delta_initial)
+    } else {
+        // a projection over a constraint: the second stage's relaxation,
+        // finite and not yet stiff
+        settings.delta_initial * settings.delta_factor
+    };
+    // the stored gains projected the start; the steps keep them
+    solver.regulator = Some((solver.stage, problem.steps));
+    let result = solver.steps(&sp, iterations);
+    let (out, logged) = solver.finish(out, &sp, result);
+    workspace.log_len = logged;
+    out
+}
+
+impl Pronto<'_, '_, '_> {
+    /// Up to `iterations` Newton iterations at the last stage `sp`.
+    fn steps(
+        &mut self,
+        sp: &crate::problem::StageParams,
+        iterations: usize,
+    ) -> Result<super::merit::Value, Status> {
+        self.phase = SolverPhase::Optimisation;
+        let mut value = self.revalue(sp);
+        if !value.merit.is_finite() {
+            let site = FailureSite::Initial;
+            return Err(Status::NumericalFailure { site, knot: 0 });
+        }
+        self.reset_duals(sp);
+        let mut policy = SecondOrderPolicy::new(self.s);
+        let stage = Stage {
+            last: true,
+            tolerance: self.s.tolerance,
+        };
+        for _ in 0..iterations {
+            if let Iterated::Converged = self.iterate(sp, &mut value, &mut policy, stage)? {
+                return Ok(value);
+            }
+        }
+        // the steps are taken: the budget of a real-time iteration
+        self.last_value = Some(value);
+        Err(Status::IterationLimit)
+    }
+}
