@@ -119,6 +119,12 @@ const KEYS: &[(&str, (&str, f64))] = &[
     ("dt", ("grid.dt_s", 1.0)),
     ("t_tail", ("grid.tail_s", 1.0)),
     ("horizon", ("grid.horizon_s", 1.0)),
+    ("touchdown.e_chi_deg", ("touchdown.e_chi_deg", DEG)),
+    ("onboard.climb_angle_deg", ("onboard.climb_angle_deg", DEG)),
+    (
+        "simulation.roll_noise_deg",
+        ("simulation.roll_noise_deg", DEG),
+    ),
 ];
 
 fn file_key(core: &str) -> (&str, f64) {

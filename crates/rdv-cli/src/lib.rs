@@ -28,6 +28,7 @@ pub mod polish;
 pub mod qp;
 pub mod record;
 pub mod scenario_file;
+pub mod sim;
 pub mod solve;
 pub mod summary;
 pub mod sweep;

@@ -3,6 +3,7 @@
 //! [`Settings`], with errors that name the key, the value and the allowed range.
 
 use crate::error::Error;
+use crate::sim::config::{OnboardSection, SimulationSection, TouchdownSection};
 use rdv_core::model::UavState;
 use rdv_core::params::{Limits, Uav};
 use rdv_core::path::{Path, PathError, Segment};
@@ -58,6 +59,17 @@ pub struct ScenarioFile {
     pub weights: WeightsSection,
     /// Solver settings.
     pub solver: SolverSection,
+    /// The simulator's disturbances, sensors and onboard loop (`rdv
+    /// simulate`; every key optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<SimulationSection>,
+    /// The onboard loop and the weights of its plans (`rdv simulate`,
+    /// `rdv companion`; every key optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub onboard: Option<OnboardSection>,
+    /// What counts as a landing (every key optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub touchdown: Option<TouchdownSection>,
 }
 
 /// `[uav]`

@@ -221,3 +221,93 @@ pub fn certificate_text(c: &Certificate) -> String {
     }
     s
 }
+
+/// The human text of a simulated flight.
+pub fn simulation_text(sim: &crate::sim::Simulation) -> String {
+    use crate::sim::config::ReplanKind;
+    use std::fmt::Write;
+    let sm = crate::sim::summary::SimSummary::of(sim, crate::summary::Timing::Include);
+    let sec = &sim.section;
+    let mut s = String::new();
+    let turbulence = match sec.w20_m_s {
+        Some(w) => format!("turbulence W20 {w:.1} m/s"),
+        None => format!(
+            "{} turbulence (W20 {:.1} m/s)",
+            sec.turbulence.name(),
+            sec.turbulence.w20()
+        ),
+    };
+    let _ = writeln!(
+        s,
+        "scenario        {} (k_aggr = {}), {turbulence}, seed {}",
+        sm.scenario, sm.kaggr, sec.seed
+    );
+    let _ = writeln!(
+        s,
+        "outcome         {}{}",
+        sm.outcome,
+        if sm.reason.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", sm.reason)
+        }
+    );
+    match &sm.touchdown {
+        Some(t) => {
+            let tol = &sim.touchdown;
+            let _ = writeln!(
+                s,
+                "touchdown       {:.2} s after the manoeuvre began: e_x {:.3} m, e_y {:.3} m, e_chi {:.2} deg, e_v {:.3} m/s, sink {:.2} m/s (tolerances {} m, {} m, {} deg, {} m/s, {} m/s)",
+                t.time_s, t.e_x_m, t.e_y_m, t.e_chi_deg, t.e_v_mps, t.sink_rate_mps, tol.e_x_m, tol.e_y_m, tol.e_chi_deg, tol.e_v_m_s, tol.sink_rate_m_s
+            );
+        }
+        None => {
+            let _ = writeln!(s, "touchdown       none");
+        }
+    }
+    if let Some(t) = sm.go_around_time_s {
+        let _ = writeln!(s, "go-around       began at {t:.2} s");
+    }
+    let r = &sm.replans;
+    let ob = &sim.onboard;
+    let how = match ob.replan {
+        ReplanKind::RealTime => format!(
+            "real-time, {} step{}",
+            ob.replan_steps,
+            if ob.replan_steps == 1 { "" } else { "s" }
+        ),
+        ReplanKind::Full => "full solves".to_string(),
+        ReplanKind::Off => "off".to_string(),
+    };
+    let times = r.solve_time_s.map_or(String::new(), |t| {
+        format!(
+            "; solve time median {:.1} ms, 99th percentile {:.1} ms, max {:.1} ms",
+            1e3 * t.median,
+            1e3 * t.p99,
+            1e3 * t.max
+        )
+    });
+    let _ = writeln!(
+        s,
+        "replans         {} ({how}, every {} s): {} used, {} failed, {} missed the deadline{times}",
+        r.count, ob.replan_period_s, r.used, r.failures, r.deadline_misses
+    );
+    let worst: Vec<String> = CONSTRAINTS
+        .iter()
+        .filter_map(|c| {
+            let v = sm.worst_violation.get(c.name).copied().unwrap_or(0.0);
+            let t = sm.worst_violation_time_s.get(c.name)?;
+            (v > 0.0).then(|| format!("{} by {:.3} {} at {:.1} s", c.name, v, c.unit, t))
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "in flight       {}",
+        if worst.is_empty() {
+            "no constraint violated".to_string()
+        } else {
+            format!("violated: {}", worst.join(", "))
+        }
+    );
+    s
+}

@@ -1,6 +1,6 @@
 //! MCAP logs for Foxglove: the topics and schemas ([`schema`]), writing a
 //! [`Solution`](crate::solve::Solution) ([`mod@write`]) and reading a log back
-//! ([`mod@read`]).
+//! ([`mod@read`]); a simulated flight's log ([`sim`], [`sim_read`]).
 //!
 //! Viewer convention: Foxglove's 3D panel is right-handed with `z` up, so
 //! positions are logged in East-North-Up (`x = east`, `y = north`,
@@ -19,6 +19,8 @@
 
 pub mod read;
 pub mod schema;
+pub mod sim;
+pub mod sim_read;
 pub mod write;
 
 pub use read::{logged_trajectory, read_mcap, LogContents};

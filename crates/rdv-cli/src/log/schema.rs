@@ -47,9 +47,10 @@ pub fn state_schema() -> String {
     json!({"title": "rdv.State", "type": "object", "properties": props}).to_string()
 }
 
-/// The `rdv.SolverIteration` schema: every key of an [`IterationRecord`].
-pub fn solver_schema() -> String {
-    let props: Map<String, Value> = keys(&IterationRecord::default())
+/// A JSON schema titled `title` listing every key of a record of type `T`
+/// with its JSON type (from the record's default value).
+pub fn record_schema<T: serde::Serialize + Default>(title: &str) -> String {
+    let props: Map<String, Value> = keys(&T::default())
         .into_iter()
         .map(|(k, v)| {
             let kind = match v {
@@ -60,7 +61,12 @@ pub fn solver_schema() -> String {
             (k, json!({ "type": kind }))
         })
         .collect();
-    json!({"title": "rdv.SolverIteration", "type": "object", "properties": props}).to_string()
+    json!({"title": title, "type": "object", "properties": props}).to_string()
+}
+
+/// The `rdv.SolverIteration` schema: every key of an [`IterationRecord`].
+pub fn solver_schema() -> String {
+    record_schema::<IterationRecord>("rdv.SolverIteration")
 }
 
 #[cfg(test)]

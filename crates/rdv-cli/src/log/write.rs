@@ -15,29 +15,30 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-type Writer = mcap::Writer<Cursor<Vec<u8>>>;
+/// An MCAP writer into memory.
+pub(super) type Writer = mcap::Writer<Cursor<Vec<u8>>>;
 
-fn mcap_error(e: mcap::McapError) -> Error {
+pub(super) fn mcap_error(e: mcap::McapError) -> Error {
     Error::Internal(format!("MCAP: {e}"))
 }
 
-fn ns(t: f64) -> u64 {
+pub(super) fn ns(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
 }
 
-fn stamp(t: f64) -> Value {
+pub(super) fn stamp(t: f64) -> Value {
     let n = ns(t);
     json!({ "sec": n / 1_000_000_000, "nsec": n % 1_000_000_000 })
 }
 
 /// ENU point from NED.
-fn enu(p: &[f64; 3]) -> Value {
+pub(super) fn enu(p: &[f64; 3]) -> Value {
     json!({ "x": p[1], "y": p[0], "z": -p[2] })
 }
 
 /// Quaternion of a forward-left-up body in ENU from NED heading, flight
 /// path angle (nose up positive) and roll (right wing down positive).
-fn attitude(heading: f64, flight_path: f64, roll: f64) -> Value {
+pub(super) fn attitude(heading: f64, flight_path: f64, roll: f64) -> Value {
     let yaw = std::f64::consts::FRAC_PI_2 - heading;
     let (cy, sy) = ((0.5 * yaw).cos(), (0.5 * yaw).sin());
     let (cp, sp) = ((-0.5 * flight_path).cos(), (-0.5 * flight_path).sin());
@@ -60,8 +61,18 @@ struct Channels {
     solver: u16,
 }
 
-/// Adds the schemas and the channels of [`TOPICS`].
-fn channels(w: &mut Writer) -> Result<Channels, Error> {
+/// A new MCAP writer into memory: zstd chunks, no profile, library `rdv`.
+pub(super) fn writer() -> Result<Writer, Error> {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .library("rdv")
+        .create(Cursor::new(Vec::new()))
+        .map_err(mcap_error)
+}
+
+/// Adds Foxglove's two schemas: `(FrameTransform, SceneUpdate)` ids.
+pub(super) fn foxglove_schemas(w: &mut Writer) -> Result<(u16, u16), Error> {
     let tf = w
         .add_schema(
             "foxglove.FrameTransform",
@@ -76,6 +87,12 @@ fn channels(w: &mut Writer) -> Result<Channels, Error> {
             SCENE_UPDATE_SCHEMA.as_bytes(),
         )
         .map_err(mcap_error)?;
+    Ok((tf, scene))
+}
+
+/// Adds the schemas and the channels of [`TOPICS`].
+fn channels(w: &mut Writer) -> Result<Channels, Error> {
+    let (tf, scene) = foxglove_schemas(w)?;
     let st = w
         .add_schema("rdv.State", "jsonschema", state_schema().as_bytes())
         .map_err(mcap_error)?;
@@ -101,7 +118,13 @@ fn channels(w: &mut Writer) -> Result<Channels, Error> {
 }
 
 /// Writes one JSON message.
-fn message(w: &mut Writer, channel: u16, sequence: u32, time: u64, v: &Value) -> Result<(), Error> {
+pub(super) fn message(
+    w: &mut Writer,
+    channel: u16,
+    sequence: u32,
+    time: u64,
+    v: &Value,
+) -> Result<(), Error> {
     let header = mcap::records::MessageHeader {
         channel_id: channel,
         sequence,
@@ -146,7 +169,7 @@ fn scene(sol: &Solution, records: &[StateRecord]) -> Value {
 }
 
 /// A vehicle's transform from the world frame at time `t` \[s\].
-fn transform(t: f64, child: &str, position: &[f64; 3], rotation: Value) -> Value {
+pub(super) fn transform(t: f64, child: &str, position: &[f64; 3], rotation: Value) -> Value {
     json!({
         "timestamp": stamp(t), "parent_frame_id": "world", "child_frame_id": child,
         "translation": enu(position), "rotation": rotation,
@@ -214,11 +237,7 @@ fn run_metadata(sol: &Solution) -> Result<BTreeMap<String, String>, Error> {
 
 /// The MCAP bytes of a solution.
 pub fn mcap_bytes(sol: &Solution) -> Result<Vec<u8>, Error> {
-    let opts = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .profile("")
-        .library("rdv");
-    let mut w = opts.create(Cursor::new(Vec::new())).map_err(mcap_error)?;
+    let mut w = writer()?;
     let ch = channels(&mut w)?;
     let records = sol.records();
     message(&mut w, ch.scene, 0, 0, &scene(sol, &records))?;

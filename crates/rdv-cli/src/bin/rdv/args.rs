@@ -26,6 +26,9 @@ pub enum Command {
     Certify(CertifyArgs),
     /// Solve for several aggressiveness indices and print the paper's comparison table.
     Sweep(SweepArgs),
+    /// Fly the plan through turbulence, shear and gusts with the onboard
+    /// loop (tracking, replanning, safety monitor) and log the flight to MCAP.
+    Simulate(SimulateArgs),
     /// Verify an MCAP log written by rdv and print its summary and channels.
     Inspect(InspectArgs),
     /// Print a complete scenario file to start from.
@@ -136,8 +139,13 @@ pub struct SweepArgs {
 /// `rdv inspect`
 #[derive(Args)]
 pub struct InspectArgs {
-    /// The MCAP file.
+    /// The MCAP file (a log of `rdv solve` or of `rdv simulate`).
     pub file: PathBuf,
+    /// Write the log's scenario to FILE: for a simulation, the scenario in
+    /// effect (every setting of the flight, so `rdv simulate --scenario
+    /// FILE` flies it again); for a solve, the scenario file as given.
+    #[arg(long)]
+    pub scenario_out: Option<PathBuf>,
 }
 
 /// `rdv scenario`
@@ -153,4 +161,55 @@ pub struct ScenarioArgs {
 pub struct CheckArgs {
     /// The scenario file.
     pub file: PathBuf,
+}
+
+/// `rdv simulate`
+#[derive(Args)]
+pub struct SimulateArgs {
+    /// Scenario file (TOML; its `[simulation]` and `[touchdown]` sections
+    /// set the disturbances); default: the built-in straight-line scenario.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Aggressiveness index in [0, 1].
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub kaggr: f64,
+    /// Turbulence level (MIL-F-8785C: W20 of 15, 30, 45 kt).
+    #[arg(long, value_parser = ["none", "light", "moderate", "severe"])]
+    pub turbulence: Option<String>,
+    /// Wind speed at 20 ft that sets the turbulence, in m/s (instead of a level).
+    #[arg(long, allow_negative_numbers = true)]
+    pub w20: Option<f64>,
+    /// Mean wind shear near the ground.
+    #[arg(long, value_parser = ["log", "none"])]
+    pub shear: Option<String>,
+    /// Seed of every random draw.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Time between replans in seconds (a whole number of the grid's steps).
+    #[arg(long, allow_negative_numbers = true)]
+    pub replan_period: Option<f64>,
+    /// Newton steps of a real-time replan.
+    #[arg(long)]
+    pub replan_steps: Option<usize>,
+    /// Wall-clock deadline of a replan in seconds (the run then depends on the machine's speed).
+    #[arg(long, allow_negative_numbers = true)]
+    pub replan_deadline: Option<f64>,
+    /// No replanning: the first plan with the regulator's feedback alone.
+    #[arg(long, conflicts_with = "full_replan")]
+    pub no_replan: bool,
+    /// Full warm-started solves instead of real-time iterations.
+    #[arg(long)]
+    pub full_replan: bool,
+    /// Output MCAP file; default `SCENARIO_kK_sim.mcap`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the summary JSON to FILE, or to standard output with `-`.
+    #[arg(long)]
+    pub summary_json: Option<String>,
+    /// Log the replans' wall-clock solve times too (the log is then the machine's).
+    #[arg(long)]
+    pub log_timing: bool,
+    /// Threads for the solver's per-knot work; 0: one per core.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    pub threads: i64,
 }

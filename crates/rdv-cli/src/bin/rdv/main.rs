@@ -9,6 +9,7 @@ mod certify;
 mod inspect;
 mod progress;
 mod scenario;
+mod simulate;
 mod solve;
 mod sweep;
 
@@ -22,6 +23,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
     match cli.command {
         Command::Solve(a) => solve::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Simulate(a) => simulate::run(a),
         Command::Certify(a) => certify::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Scenario(a) => scenario::print(a),

@@ -1,0 +1,76 @@
+//! `rdv simulate`: fly the plan with the onboard loop in disturbances.
+
+use crate::args::SimulateArgs;
+use rdv_cli::error::Error;
+use rdv_cli::files::{check_writable, Output};
+use rdv_cli::log::sim::write_sim_mcap;
+use rdv_cli::overrides::{check_kaggr, check_threads, Caller};
+use rdv_cli::scenario_file::ScenarioFile;
+use rdv_cli::sim::config::{Level, ReplanKind, ShearKind};
+use rdv_cli::sim::summary::SimSummary;
+use rdv_cli::sim::{simulate, SimOverrides};
+use rdv_cli::summary::Timing;
+use rdv_cli::text::simulation_text;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Runs `rdv simulate`: exit 0 landed or aborted (safe), 3 missed.
+pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
+    let caller = Caller::CommandLine;
+    let k = check_kaggr(a.kaggr, caller)?;
+    let threads = check_threads(a.threads, caller)?;
+    let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
+    let out = a.out.unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "{}_k{}_sim.mcap",
+            file.name,
+            rdv_cli::solve::format_k(k)
+        ))
+    });
+    check_writable(&out)?;
+    let summary_out = a.summary_json.as_deref().map(Output::parse);
+    if let Some(o) = &summary_out {
+        o.check()?;
+    }
+    let overrides = SimOverrides {
+        turbulence: a.turbulence.as_deref().and_then(Level::from_name),
+        w20: a.w20,
+        shear: a.shear.as_deref().and_then(ShearKind::from_name),
+        seed: a.seed,
+        replan: if a.no_replan {
+            Some(ReplanKind::Off)
+        } else if a.full_replan {
+            Some(ReplanKind::Full)
+        } else {
+            None
+        },
+        replan_steps: a.replan_steps,
+        replan_period: a.replan_period,
+        replan_deadline: a.replan_deadline,
+        threads: Some(threads),
+    };
+    let sim = simulate(&file, &text, k, &overrides, caller)?;
+    let timing = if a.log_timing {
+        Timing::Include
+    } else {
+        Timing::Exclude
+    };
+    write_sim_mcap(&sim, &out, timing)?;
+    let summary = SimSummary::of(&sim, Timing::Include);
+    if let Some(o) = &summary_out {
+        let pretty = serde_json::to_string_pretty(&summary.to_value())
+            .map_err(|e| Error::Internal(e.to_string()))?;
+        o.write(&pretty)?;
+    }
+    let report = format!(
+        "{}log             {}\n",
+        simulation_text(&sim),
+        out.display()
+    );
+    if summary_out.as_ref().is_some_and(Output::is_stdout) {
+        eprint!("{report}");
+    } else {
+        print!("{report}");
+    }
+    Ok(crate::finished(summary.outcome != "missed"))
+}
