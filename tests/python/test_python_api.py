@@ -178,8 +178,16 @@ def test_stubs_pass_mypy_strict(tmp_path):
         "summary: dict[str, object] = sol.summary()\n"
         "sols: list[rdv.Solution] = rdv.sweep(sc, [0.0])\n"
         "back: rdv.Solution = rdv.read_mcap('x.mcap') if False else sol\n"
+        "def fly() -> None:\n"
+        "    sim: rdv.Simulation = rdv.simulate(sc, kaggr=0.5, turbulence='light', seed=1)\n"
+        "    h: np.ndarray = sim.state['height']\n"
+        "    outcome: str = sim.outcome\n"
+        "    td: dict[str, float] | None = sim.touchdown\n"
     )
     stdout, stderr, status = mypy.run(["--strict", str(example)])
+    assert status == 0, stdout + stderr
+    # and the package's own sources, against its stubs
+    stdout, stderr, status = mypy.run(["--strict", str(ROOT / "crates" / "rdv-py" / "python" / "rdv")])
     assert status == 0, stdout + stderr
 
 

@@ -15,12 +15,18 @@ use pyo3::IntoPyObjectExt;
 use rdv_cli::certify::{Certificate, CertifyOptions};
 use rdv_cli::error::Error;
 use rdv_cli::files::{read_text, write_atomic};
+use rdv_cli::log::sim::{
+    flown_plans, replan_records, sim_mcap_bytes, SimStateRecord, SimWindRecord,
+};
 use rdv_cli::log::{logged_trajectory, mcap_bytes, read_mcap as read_log};
 use rdv_cli::offline::certify_trajectory;
 use rdv_cli::overrides::{check_threads, Caller, Overrides};
 use rdv_cli::polish::PolishOptions;
 use rdv_cli::record::{Columns, StateRecord};
 use rdv_cli::scenario_file::{builtin_text, ScenarioFile};
+use rdv_cli::sim::config::{Level, ReplanKind, ShearKind};
+use rdv_cli::sim::summary::SimSummary;
+use rdv_cli::sim::{simulate as fly, SimOverrides, Simulation};
 use rdv_cli::solve::{solve_scenario, Solution};
 use rdv_cli::summary::{Summary, Timing};
 use rdv_core::constraints::CONSTRAINTS;
@@ -246,6 +252,162 @@ fn certify_mcap<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Boun
     py_value(py, &certificate_value(&cert, relaxed.as_ref()))
 }
 
+/// Columns of `records` (one numpy float64 array per field, in the
+/// record's field order; null is NaN, booleans 0/1), so the arrays carry the
+/// same names as the logged messages.
+fn record_columns<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    records: &[T],
+) -> PyResult<Bound<'py, PyDict>> {
+    let rows: Vec<serde_json::Map<String, Value>> = records
+        .iter()
+        .filter_map(|r| match serde_json::to_value(r) {
+            Ok(Value::Object(m)) => Some(m),
+            _ => None,
+        })
+        .collect();
+    let d = PyDict::new(py);
+    let Some(first) = rows.first() else {
+        return Ok(d);
+    };
+    for key in first.keys() {
+        let column: Vec<f64> = rows
+            .iter()
+            .map(|m| match m.get(key) {
+                Some(Value::Number(n)) => n.as_f64().unwrap_or(f64::NAN),
+                Some(Value::Bool(b)) => f64::from(u8::from(*b)),
+                _ => f64::NAN,
+            })
+            .collect();
+        d.set_item(key, PyArray1::from_vec(py, column))?;
+    }
+    Ok(d)
+}
+
+/// A simulated flight (opaque; the Python `rdv.Simulation` wraps it).
+#[pyclass(frozen)]
+struct NativeSimulation {
+    inner: Simulation,
+}
+
+#[pymethods]
+impl NativeSimulation {
+    /// The flown signals (`state`, `wind`: dicts of numpy columns named as
+    /// on `/sim/state`, `/sim/wind`), the replans (`/replan` records, with
+    /// solve times), the plans flown (`t`, NED path) and the summary.
+    fn data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sim = &self.inner;
+        let samples = &sim.flight.samples;
+        let states: Vec<SimStateRecord> =
+            samples.iter().map(|s| SimStateRecord::of(s, sim)).collect();
+        let winds: Vec<SimWindRecord> = samples.iter().map(SimWindRecord::of).collect();
+        let d = PyDict::new(py);
+        d.set_item("state", record_columns(py, &states)?)?;
+        d.set_item("wind", record_columns(py, &winds)?)?;
+        let positions: Vec<f64> = samples.iter().flat_map(|s| s.uav.position).collect();
+        d.set_item("uav_position", matrix(py, positions, samples.len(), 3)?)?;
+        let ugv: Vec<f64> = samples
+            .iter()
+            .flat_map(|s| [s.ugv.0[0], s.ugv.0[1], 0.0])
+            .collect();
+        d.set_item("ugv_position", matrix(py, ugv, samples.len(), 3)?)?;
+        let replans = replan_records(sim, Timing::Include)
+            .iter()
+            .map(|r| py_value(py, &serde_json::to_value(r).unwrap_or(Value::Null)))
+            .collect::<PyResult<Vec<_>>>()?;
+        d.set_item("replans", PyList::new(py, replans)?)?;
+        let plans = PyList::empty(py);
+        for (t, path) in flown_plans(sim) {
+            let flat: Vec<f64> = path.iter().flatten().copied().collect();
+            let plan = PyDict::new(py);
+            plan.set_item("t", t)?;
+            plan.set_item("path", matrix(py, flat, path.len(), 3)?)?;
+            plans.append(plan)?;
+        }
+        d.set_item("plans", plans)?;
+        let summary = SimSummary::of(sim, Timing::Include);
+        d.set_item("summary", py_value(py, &summary.to_value())?)?;
+        Ok(d)
+    }
+    /// Writes the MCAP log (atomically), as `rdv simulate --out` does;
+    /// `timing` logs the replans' solve times (`--log-timing`).
+    #[pyo3(signature = (path, timing=false))]
+    fn to_mcap(&self, py: Python<'_>, path: std::path::PathBuf, timing: bool) -> PyResult<()> {
+        let timing = if timing {
+            Timing::Include
+        } else {
+            Timing::Exclude
+        };
+        let bytes = py
+            .detach(|| sim_mcap_bytes(&self.inner, timing))
+            .map_err(to_py)?;
+        write_atomic(&path, &bytes).map_err(to_py)
+    }
+}
+
+/// `value` of parameter `name` read by `parse`, or the error listing `allowed`.
+fn named<T>(
+    name: &str,
+    value: Option<&str>,
+    parse: fn(&str) -> Option<T>,
+    allowed: &str,
+) -> PyResult<Option<T>> {
+    match value {
+        None => Ok(None),
+        Some(v) => parse(v).map(Some).ok_or_else(|| {
+            ScenarioError::new_err(format!("{name} = {v:?} is invalid: allowed {allowed}"))
+        }),
+    }
+}
+
+/// Simulates scenario text at `kaggr` with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (text, kaggr, turbulence=None, w20=None, shear=None, seed=None, replan=None, replan_steps=None, replan_period=None, replan_deadline=None, threads=1))]
+#[allow(clippy::too_many_arguments)]
+fn simulate(
+    py: Python<'_>,
+    text: &str,
+    kaggr: f64,
+    turbulence: Option<&str>,
+    w20: Option<f64>,
+    shear: Option<&str>,
+    seed: Option<u64>,
+    replan: Option<&str>,
+    replan_steps: Option<usize>,
+    replan_period: Option<f64>,
+    replan_deadline: Option<f64>,
+    threads: i64,
+) -> PyResult<NativeSimulation> {
+    let caller = Caller::Python;
+    let overrides = SimOverrides {
+        turbulence: named(
+            "turbulence",
+            turbulence,
+            Level::from_name,
+            "none, light, moderate, severe",
+        )?,
+        w20,
+        shear: named("shear", shear, ShearKind::from_name, "log, none")?,
+        seed,
+        replan: named(
+            "replan",
+            replan,
+            ReplanKind::from_name,
+            "real_time, full, off",
+        )?,
+        replan_steps,
+        replan_period,
+        replan_deadline,
+        threads: Some(check_threads(threads, caller).map_err(to_py)?),
+    };
+    let file = ScenarioFile::parse(text, "scenario").map_err(to_py)?;
+    let text = text.to_string();
+    let inner = py
+        .detach(move || fly(&file, &text, kaggr, &overrides, caller))
+        .map_err(to_py)?;
+    Ok(NativeSimulation { inner })
+}
+
 /// The native module.
 #[pymodule]
 fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -254,6 +416,8 @@ fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INPUT_NAMES", input::NAMES.to_vec())?;
     m.add("CONSTRAINT_NAMES", CONSTRAINTS.map(|c| c.name).to_vec())?;
     m.add_class::<NativeSolution>()?;
+    m.add_class::<NativeSimulation>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(parse_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(read_scenario_text, m)?)?;

@@ -18,6 +18,7 @@ import numpy.typing as npt
 
 from . import _rdv
 from ._rdv import ScenarioError
+from .simulation import Simulation, simulate
 
 #: A float64 numpy array.
 Array = npt.NDArray[np.float64]
@@ -26,7 +27,9 @@ __all__ = [
     "Scenario",
     "Solution",
     "ScenarioError",
+    "Simulation",
     "solve",
+    "simulate",
     "sweep",
     "read_mcap",
     "certify",
@@ -76,7 +79,7 @@ class Scenario:
 
     def params(self) -> Dict[str, Any]:
         """Every parameter, as nested dictionaries keyed like the file."""
-        return json.loads(json.dumps(self._params))
+        return dict(json.loads(json.dumps(self._params)))
 
     @property
     def name(self) -> str:
@@ -204,7 +207,7 @@ class Solution:
 
     def summary(self) -> Dict[str, Any]:
         """The CLI's summary JSON, as a dictionary."""
-        return json.loads(json.dumps(self._summary))
+        return dict(json.loads(json.dumps(self._summary)))
 
     def to_mcap(self, path: "os.PathLike[str] | str") -> None:
         """Writes the MCAP log (as ``rdv solve --out`` does)."""
@@ -271,3 +274,4 @@ def certify(source: "Solution | os.PathLike[str] | str") -> Dict[str, Any]:
             raise ScenarioError("this solution was read from a log: certify the log's path instead")
         return dict(source._native.certify())
     return dict(_rdv.certify_mcap(os.fspath(source)))
+

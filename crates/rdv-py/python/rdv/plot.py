@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from . import Solution
+from . import Simulation, Solution
 
 
 def _plt() -> Any:
@@ -33,7 +33,7 @@ def plot_sweep(sols: Sequence[Solution], title: str = "") -> Any:
     plt = _plt()
     fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
     b = _bounds(sols[0])
-    panels = [
+    panels: list[tuple[str, Callable[[Solution], Any], Optional[tuple[float, float]]]] = [
         ("height -e_z [m]", lambda s: -s.state("e_z"), None),
         ("speed error e_v [m/s]", lambda s: s.state("e_v"), None),
         ("flight path angle [deg]", lambda s: np.degrees(s.state("e_gamma")), b["gamma"]),
@@ -107,4 +107,55 @@ def plot_lateral(sols: Sequence[Solution], a_max: float = 3.0, title: str = "") 
     return fig
 
 
-__all__ = ["plot_solution", "plot_sweep", "plot_path_3d", "plot_lateral"]
+def plot_simulation(sim: Simulation, title: str = "") -> Any:
+    """A closed-loop flight in six panels: flown vs planned height, cross-track
+    error (flown vs planned), airspeed, inputs, wind components (true and
+    estimated), replan solve times; the touchdown (or the go-around) marked."""
+    plt = _plt()
+    fig, axes = plt.subplots(3, 2, figsize=(12, 9), sharex=True)
+    st, wi, t = sim.state, sim.wind, sim.t
+    ax = axes[0][0]
+    ax.plot(t, st["height"], label="flown")
+    ax.plot(t, st["plan_height"], "--", label="plan")
+    ax.set_title("height [m]", fontsize=10)
+    ax = axes[0][1]
+    ax.plot(t, st["e_y"], label="flown")
+    ax.plot(t, st["plan_e_y"], "--", label="plan")
+    ax.set_title("cross-track error e_y [m]", fontsize=10)
+    ax = axes[1][0]
+    ax.plot(t, st["airspeed"])
+    ax.set_title("airspeed [m/s]", fontsize=10)
+    ax = axes[1][1]
+    for name, label in (("u1", "thrust u1 [N]"), ("u3", "lift coefficient u3 [-]"), ("u4", "UGV accel. u4 [m/s^2]")):
+        ax.plot(t, st[name], label=label)
+    ax.plot(t, np.degrees(st["u2"]), label="roll rate u2 [deg/s]")
+    ax.set_title("inputs", fontsize=10)
+    ax = axes[2][0]
+    for axis in ("north", "east", "down"):
+        (line,) = ax.plot(t, wi[axis], lw=0.8, label=f"{axis} (true)")
+        ax.plot(t, wi[f"estimate_{axis}"], "--", color=line.get_color(), lw=1.0, label=f"{axis} (estimate)")
+    ax.set_title("wind at the UAV [m/s, NED]", fontsize=10)
+    ax = axes[2][1]
+    times = [(r["t"], r.get("solve_time_s")) for r in sim.replans]
+    times = [(tt, 1e3 * s) for tt, s in times if s is not None]
+    if times:
+        ax.plot(*zip(*times), ".", ms=3)
+    ax.set_title("replan solve time [ms]", fontsize=10)
+    touchdown = sim.touchdown
+    tm = sim.scenario.t_m if sim.scenario is not None else 0.0
+    for a in axes.flat:
+        a.grid(alpha=0.3)
+        if touchdown is not None:
+            a.axvline(tm + touchdown["time_s"], color="k", lw=0.8, ls=":")
+        elif sim.summary().get("go_around_time_s") is not None:
+            a.axvline(sim.summary()["go_around_time_s"], color="r", lw=0.8, ls=":")
+    for a in (axes[0][0], axes[0][1], axes[1][1], axes[2][0]):
+        a.legend(fontsize=7)
+    for a in axes[-1]:
+        a.set_xlabel("t [s]")
+    fig.suptitle(title or f"{sim.outcome}: {sim.reason}", fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+__all__ = ["plot_solution", "plot_sweep", "plot_path_3d", "plot_lateral", "plot_simulation"]
