@@ -68,11 +68,29 @@ pub struct Solution {
     pub certificate_relaxed: Option<Certificate>,
 }
 
-/// The clock, progress sink and worker threads handed to the core.
-struct Env<'a> {
+/// The clock, progress sink and worker threads handed to the core (by a
+/// solve here, and by the simulator's onboard loop).
+pub(crate) struct Env<'a> {
     start: Instant,
     progress: &'a mut dyn FnMut(&IterationRecord),
     pool: Pool,
+}
+
+impl<'a> Env<'a> {
+    /// An environment whose clock starts now, with `threads` workers (0:
+    /// one per core) and the progress sink `progress`.
+    pub(crate) fn new(
+        threads: usize,
+        progress: &'a mut dyn FnMut(&IterationRecord),
+    ) -> Result<Self, Error> {
+        // the clock starts once the workers are up, as the solve does
+        let pool = Pool::new(threads).map_err(|e| Error::Internal(e.to_string()))?;
+        Ok(Self {
+            start: Instant::now(),
+            progress,
+            pool,
+        })
+    }
 }
 
 impl Environment for Env<'_> {
@@ -106,17 +124,11 @@ pub fn solve_scenario(
     check_kaggr(k_aggr, caller)?;
     overrides.check(caller)?;
     let (file, problem, settings) = build_problem(scenario, k_aggr, overrides, caller)?;
-    let pool =
-        Pool::new(overrides.threads.unwrap_or(0)).map_err(|e| Error::Internal(e.to_string()))?;
     let mut knots = vec![Knot::default(); problem.knots()];
     // the log keeps at most this many iterations (the solve itself is not limited)
     let mut log = vec![IterationRecord::default(); settings.max_iterations.min(MAX_LOGGED) + 1];
     let mut ws = Workspace::new(&mut knots, &mut log);
-    let mut env = Env {
-        start: Instant::now(),
-        progress,
-        pool,
-    };
+    let mut env = Env::new(overrides.threads.unwrap_or(0), progress)?;
     let outcome = solve(&problem, &settings, &mut ws, &mut env);
     let solve_time = env.start.elapsed().as_secs_f64();
     if let Status::InvalidSetup(why) = outcome.status {

@@ -14,7 +14,8 @@
 
 use super::schema::record_schema;
 use super::write::{
-    attitude, enu, foxglove_schemas, mcap_error, message, ns, stamp, transform, writer, Writer,
+    attach_toml, attitude, enu, foxglove_schemas, mcap_error, message, ns, stamp, transform,
+    writer, Writer,
 };
 use crate::error::Error;
 use crate::files::write_atomic;
@@ -398,22 +399,8 @@ fn write_records(w: &mut Writer, sim: &Simulation) -> Result<(), Error> {
         metadata: md,
     })
     .map_err(mcap_error)?;
-    w.attach(&mcap::Attachment {
-        log_time: 0,
-        create_time: 0,
-        name: "scenario.toml".to_string(),
-        media_type: "application/toml".to_string(),
-        data: std::borrow::Cow::Borrowed(sim.scenario_text.as_bytes()),
-    })
-    .map_err(mcap_error)?;
-    w.attach(&mcap::Attachment {
-        log_time: 0,
-        create_time: 0,
-        name: SIMULATION_ATTACHMENT.to_string(),
-        media_type: "application/toml".to_string(),
-        data: std::borrow::Cow::Owned(sim.scenario_in_effect()?.into_bytes()),
-    })
-    .map_err(mcap_error)?;
+    attach_toml(w, "scenario.toml", &sim.scenario_text)?;
+    attach_toml(w, SIMULATION_ATTACHMENT, &sim.scenario_in_effect()?)?;
     Ok(())
 }
 

@@ -71,6 +71,18 @@ pub(super) fn writer() -> Result<Writer, Error> {
         .map_err(mcap_error)
 }
 
+/// Attaches TOML text (a scenario file) under `name`, at log time 0.
+pub(super) fn attach_toml(w: &mut Writer, name: &str, text: &str) -> Result<(), Error> {
+    w.attach(&mcap::Attachment {
+        log_time: 0,
+        create_time: 0,
+        name: name.to_string(),
+        media_type: "application/toml".to_string(),
+        data: std::borrow::Cow::Borrowed(text.as_bytes()),
+    })
+    .map_err(mcap_error)
+}
+
 /// Adds Foxglove's two schemas: `(FrameTransform, SceneUpdate)` ids.
 pub(super) fn foxglove_schemas(w: &mut Writer) -> Result<(u16, u16), Error> {
     let tf = w
@@ -253,14 +265,7 @@ pub fn mcap_bytes(sol: &Solution) -> Result<Vec<u8>, Error> {
         metadata,
     })
     .map_err(mcap_error)?;
-    w.attach(&mcap::Attachment {
-        log_time: 0,
-        create_time: 0,
-        name: "scenario.toml".to_string(),
-        media_type: "application/toml".to_string(),
-        data: std::borrow::Cow::Borrowed(sol.scenario_text.as_bytes()),
-    })
-    .map_err(mcap_error)?;
+    attach_toml(&mut w, "scenario.toml", &sol.scenario_text)?;
     w.finish().map_err(mcap_error)?;
     Ok(w.into_inner().into_inner())
 }

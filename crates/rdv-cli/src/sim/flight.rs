@@ -7,19 +7,16 @@ use super::sensors::{Estimate, Estimator, SensorDraws, SensorNoise};
 use super::truth::{Truth, UgvResponse};
 use super::wind::{TrueWind, WindParts, WindSettings};
 use crate::error::Error;
+use crate::solve::Env;
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rdv_core::constraints::{physical_violation, NC};
 use rdv_core::model::{state, Model, NU, NX};
 use rdv_core::onboard::{LoopError, LoopMemory, LoopSettings, Mode, OnboardLoop, Touchdown};
-use rdv_core::parallel::Pool;
 use rdv_core::problem::Problem;
-use rdv_core::pronto::{
-    Environment, IterationRecord, Knot, KnotSweep, KnotWork, Outcome, Settings,
-};
+use rdv_core::pronto::{IterationRecord, Knot, Outcome, Settings};
 use rdv_core::rk4::State;
-use std::time::Instant;
 
 /// Everything a flight is made of beyond its scenario.
 #[derive(Clone, Debug, PartialEq)]
@@ -192,26 +189,6 @@ pub struct Flight {
     pub stats: rdv_core::onboard::ReplanStats,
 }
 
-/// The clock and worker threads handed to the onboard loop.
-struct Env {
-    start: Instant,
-    pool: Pool,
-}
-
-impl Environment for Env {
-    fn now(&mut self) -> Option<f64> {
-        Some(self.start.elapsed().as_secs_f64())
-    }
-    fn for_each_knot(
-        &mut self,
-        knots: &mut [Knot],
-        work: &KnotWork<'_>,
-        sweep: &mut KnotSweep<'_>,
-    ) {
-        self.pool.for_each_knot(knots, work, sweep);
-    }
-}
-
 /// Independent random streams of one seed: turbulence, sensors, UGV.
 struct Streams {
     turbulence: ChaCha8Rng,
@@ -253,10 +230,8 @@ pub fn fly(
     solver: &Settings,
     settings: &FlightSettings,
 ) -> Result<Flight, Error> {
-    let mut env = Env {
-        start: Instant::now(),
-        pool: Pool::new(settings.threads).map_err(|e| Error::Internal(e.to_string()))?,
-    };
+    let mut silent = |_: &IterationRecord| {};
+    let mut env = Env::new(settings.threads, &mut silent)?;
     let n = problem.knots();
     let (mut plan, mut spare) = (vec![Knot::default(); n], vec![Knot::default(); n]);
     let mut log = vec![IterationRecord::default(); 64];
@@ -356,7 +331,7 @@ impl<'a, 'm> Run<'a, 'm> {
         }
     }
 
-    fn fly(&mut self, env: &mut Env) {
+    fn fly(&mut self, env: &mut Env<'_>) {
         let every = self.control_every();
         let control_dt = every as f64 * self.s.step;
         let end = self.problem.time(self.problem.steps) + 10.0;
@@ -428,7 +403,7 @@ impl<'a, 'm> Run<'a, 'm> {
     }
 
     /// One control step: replan if due, monitor, command.
-    fn control(&mut self, t: f64, est: &Estimate, env: &mut Env) -> rdv_core::rk4::Input {
+    fn control(&mut self, t: f64, est: &Estimate, env: &mut Env<'_>) -> rdv_core::rk4::Input {
         let x = State::from(est.x);
         if self.onboard.replan_due(t) {
             let report = self.onboard.replan(t, &x, &est.wind, env);
