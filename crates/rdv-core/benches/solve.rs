@@ -157,15 +157,7 @@ fn bench_replans(c: &mut Criterion) {
         ("replan_large", 2.0, 1.0, 0.0),
         ("replan_wind", 0.0, 0.0, 1.0),
     ] {
-        let mut x = plan[ahead].plan.x;
-        x[state::EZ] -= higher;
-        x[state::EV] -= slower;
-        let mut p2 = p.advance(ahead, &x).unwrap();
-        p2.model.wind.north += wind;
-        let mut shifted = plan.clone();
-        let mut ws = Workspace::new(&mut shifted, &mut []);
-        ws.shift(ahead);
-        ws.retrim(&p.model, &p2.model.wind);
+        let (p2, shifted) = disturbed(&p, &plan, ahead, higher, slower, wind);
         let mut knots = vec![Knot::default(); p.knots()];
         eprintln!(
             "{group} ({higher} m higher, {slower} m/s slower, wind north {wind} m/s up): cold {} iterations, warm {}",
@@ -189,6 +181,30 @@ fn bench_replans(c: &mut Criterion) {
         });
         g.finish();
     }
+}
+
+/// The replan `ahead` knots into `plan` (of `p`) after the UAV is found
+/// `higher` m higher and `slower` m/s slower than planned and the wind
+/// estimate moved `wind` m/s north: the advanced problem and the plan
+/// shifted and retrimmed for it.
+fn disturbed(
+    p: &Problem,
+    plan: &[Knot],
+    ahead: usize,
+    higher: f64,
+    slower: f64,
+    wind: f64,
+) -> (Problem, Vec<Knot>) {
+    let mut x = plan[ahead].plan.x;
+    x[state::EZ] -= higher;
+    x[state::EV] -= slower;
+    let mut p2 = p.advance(ahead, &x).unwrap();
+    p2.model.wind.north += wind;
+    let mut shifted = plan.to_vec();
+    let mut ws = Workspace::new(&mut shifted, &mut []);
+    ws.shift(ahead);
+    ws.retrim(&p.model, &p2.model.wind);
+    (p2, shifted)
 }
 
 /// Mean time \[s\] of the logged last-stage Gauss-Newton iterations with a
@@ -225,15 +241,7 @@ fn bench_real_time(c: &mut Criterion) {
     let mut g = c.benchmark_group("replan_real_time");
     g.sample_size(20);
     for (name, higher, slower, wind) in [("state", 0.2, 0.05, 0.0), ("wind", 0.0, 0.0, 0.5)] {
-        let mut x = plan[ahead].plan.x;
-        x[state::EZ] -= higher;
-        x[state::EV] -= slower;
-        let mut p2 = p.advance(ahead, &x).unwrap();
-        p2.model.wind.north += wind;
-        let mut shifted = plan.clone();
-        let mut ws = Workspace::new(&mut shifted, &mut []);
-        ws.shift(ahead);
-        ws.retrim(&p.model, &p2.model.wind);
+        let (p2, shifted) = disturbed(&p, &plan, ahead, higher, slower, wind);
         g.bench_function(name, |b| {
             b.iter_batched_ref(
                 || shifted.clone(),
