@@ -44,10 +44,13 @@ fn newcomer_solve_writes_progress_summary_and_log() {
     assert_exit_ok(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stdout.contains("status          converged"), "{stdout}");
-    assert!(stdout.contains("rendezvous      "), "{stdout}");
+    assert!(stdout.contains(": converged in 9 iterations ("), "{stdout}");
     assert!(
-        stderr.contains("decrement"),
+        stdout.contains("the UAV lands on the UGV 62.1 s after"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.starts_with("progress: phase") && stderr.contains("optimising   stage 5 of 5"),
         "progress lines on stderr: {stderr}"
     );
     let log = dir.path().join("straight_k0.50.mcap");
@@ -270,7 +273,7 @@ fn any_thread_count_gives_byte_identical_logs() {
         let (stdout, log, mut v) = solve_logged(dir.path(), &name, &["--threads", threads]);
         let plural = if threads == "1" { "" } else { "s" };
         assert!(
-            stdout.contains(&format!("({threads} thread{plural})")),
+            stdout.contains(&format!(" on {threads} thread{plural})")),
             "{stdout}"
         );
         logs.push(log);
@@ -465,7 +468,7 @@ fn budget_exhausted_exits_3_with_output() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(3));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("iteration_limit"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("the iteration budget ran out"));
     assert!(dir.path().join("straight_k0.50.mcap").exists());
 }
 

@@ -33,6 +33,57 @@ pub fn builtin_text(name: &str) -> Result<&'static str, Error> {
         })
 }
 
+/// Checks a scenario name for use in file names: 1 to 64 of
+/// `[A-Za-z0-9_.-]`, not starting with a dot.
+pub fn check_name(name: &str) -> Result<(), Error> {
+    let ok = (1..=64).contains(&name.len())
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Usage(format!(
+            "invalid scenario name '{}': allowed 1 to 64 of A-Z a-z 0-9 _ . -, not starting with '.'",
+            excerpt(name)
+        )))
+    }
+}
+
+/// At most 200 characters of `s` (error messages quote user input).
+fn excerpt(s: &str) -> String {
+    match s.char_indices().nth(200) {
+        Some((i, _)) => format!("{}...", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+/// A scenario file's `text` with its top-level `name` set to `name`
+/// (checked), every other byte kept: comments and layout survive.
+pub fn renamed(text: &str, name: &str) -> Result<String, Error> {
+    check_name(name)?;
+    // a top-level key comes before the first table header
+    let (mut done, mut in_table) = (false, false);
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| {
+            in_table |= l.trim_start().starts_with('[');
+            let key = l.split('=').next().unwrap_or("").trim();
+            if !done && !in_table && key == "name" && l.contains('=') {
+                done = true;
+                format!("name = \"{name}\"")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    if !done {
+        return Err(Error::Internal("the scenario text has no name line".into()));
+    }
+    Ok(lines.join("\n") + "\n")
+}
+
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,129 +1,240 @@
-//! The human texts the CLI prints: a solution's summary, a polish
-//! report, a certificate.
+//! The human texts the CLI prints: a solution's summary (from its
+//! [`Summary`], the same for a run and for a log), a polish report, a
+//! certificate, a simulated flight.
 
 #[cfg(feature = "certify")]
 use crate::certify::Certificate;
 #[cfg(feature = "certify")]
 use crate::polish::{PolishReport, PolishStatus};
 use crate::solve::Solution;
+use crate::summary::Summary;
 use rdv_core::constraints::CONSTRAINTS;
 
-/// The human summary printed after a solve.
-pub fn human_summary(sol: &Solution) -> String {
+/// How much a summary text says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Detail {
+    /// In the user's words: what was solved, whether it worked, when the
+    /// vehicles meet, what limited the trajectory.
+    Plain,
+    /// Plus the solver's own terms (status detail, stages, barrier,
+    /// Newton decrement, dynamics gap, grid, workspace).
+    Verbose,
+}
+
+/// `n` and the noun, singular or plural (`1 iteration`, `9 iterations`).
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// A constraint's name in plain words (model.md §5).
+pub fn plain_name(constraint: &str) -> &str {
+    match constraint {
+        "airspeed_min" => "minimum airspeed",
+        "airspeed_max" => "maximum airspeed",
+        "load_factor_min" => "minimum load factor",
+        "load_factor_max" => "maximum load factor",
+        "flight_path_min" => "steepest descent",
+        "flight_path_max" => "steepest climb",
+        "thrust_min" => "zero thrust",
+        "thrust_max" => "maximum thrust",
+        "roll_min" => "bank limit (left)",
+        "roll_max" => "bank limit (right)",
+        "roll_rate_min" => "roll-rate limit (left)",
+        "roll_rate_max" => "roll-rate limit (right)",
+        "lift_coefficient_min" => "minimum lift coefficient",
+        "lift_coefficient_max" => "maximum lift coefficient",
+        "friction_circle" => "UGV tyre grip (friction circle)",
+        "ground" => "ground clearance",
+        "docking_alignment" => "docking alignment",
+        other => other,
+    }
+}
+
+/// A violation in the unit a person reads (degrees for angles).
+fn in_display_unit(value: f64, unit: &str) -> (f64, String) {
+    match unit {
+        "rad" => (value.to_degrees(), "deg".to_string()),
+        "rad/s" => (value.to_degrees(), "deg/s".to_string()),
+        "-" => (value, String::new()),
+        u => (value, u.to_string()),
+    }
+}
+
+/// What the solver did, in words: converged or why not, in how many
+/// iterations and (when timed) how long.
+fn result_line(s: &Summary) -> String {
+    let its = count(s.iterations, "iteration");
+    let timing = match (s.solve_time_s, s.threads) {
+        (Some(t), Some(n)) => format!(" ({t:.2} s on {})", count(n, "thread")),
+        _ => String::new(),
+    };
+    match s.status.as_str() {
+        "converged" if s.violations.is_empty() => format!("converged in {its}{timing}"),
+        "converged" => format!(
+            "converged in {its}{timing}, but {} violated (below)",
+            count(s.violations.len(), "constraint")
+        ),
+        "iteration_limit" => format!(
+            "not converged: the iteration budget ran out after {its}{timing}; the trajectory is the last iterate"
+        ),
+        "time_limit" => format!(
+            "not converged: the time budget ran out after {its}{timing}; the trajectory is the last iterate"
+        ),
+        "stalled" => format!(
+            "not converged: no further improvement after {its}{timing} (the line search stalled)"
+        ),
+        "numerical_failure" => format!(
+            "failed after {its}{timing}: a number overflowed or a factorisation failed ({})",
+            s.status_detail
+        ),
+        other => format!("{other} after {its}{timing} ({})", s.status_detail),
+    }
+}
+
+/// Which constraints were met, which held the trajectory at a limit (for
+/// how long) and which were violated (how badly, where).
+fn limits_lines(s: &Summary) -> String {
     use std::fmt::Write;
-    let o = &sol.outcome;
-    let mut s = String::new();
+    let mut out = String::new();
+    let horizon = (s.knots.saturating_sub(1)) as f64 * s.dt_s;
+    let at_limit: Vec<String> = CONSTRAINTS
+        .iter()
+        .filter_map(|c| {
+            let f = s.active_fraction.get(c.name).copied().unwrap_or(0.0);
+            (f > 0.0).then(|| format!("{} for {:.1} s", plain_name(c.name), f * horizon))
+        })
+        .collect();
+    let held = if at_limit.is_empty() {
+        "none at a limit".to_string()
+    } else {
+        format!("at a limit: {}", at_limit.join(", "))
+    };
+    if s.violations.is_empty() {
+        let _ = writeln!(out, "limits     every constraint met; {held}");
+        return out;
+    }
     let _ = writeln!(
-        s,
-        "scenario        {} (k_aggr = {})",
-        sol.scenario.name, sol.k_aggr
+        out,
+        "limits     {} violated; {held}",
+        count(s.violations.len(), "constraint")
     );
-    let _ = writeln!(s, "status          {} ({:?})", o.status.name(), o.status);
+    for v in &s.violations {
+        let worst = match v.worst {
+            Some(w) => {
+                let (w, unit) = in_display_unit(w, &v.unit);
+                format!("by {w:.4} {unit}").trim_end().to_string()
+            }
+            None => "by a non-finite amount".to_string(),
+        };
+        let _ = writeln!(
+            out,
+            "           {} {worst} at t = {:.1} s, on {} in [{:.1}, {:.1}] s",
+            plain_name(&v.constraint),
+            v.worst_time_s,
+            count(v.knots, "knot"),
+            v.first_time_s,
+            v.last_time_s
+        );
+    }
+    out
+}
+
+/// The human summary of a solve, from its [`Summary`] (so a log's stored
+/// summary reads the same as the run's).
+pub fn summary_text(s: &Summary, detail: Detail) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
     let _ = writeln!(
-        s,
-        "iterations      {} ({} feasibility), {} barrier stages",
-        o.iterations, o.feasibility_iterations, o.stages
+        out,
+        "result     {} scenario, k_aggr = {} (0 gentle, 1 aggressive): {}",
+        s.scenario,
+        s.kaggr,
+        result_line(s)
     );
-    let _ = writeln!(
-        s,
-        "solve time      {:.3} s ({} thread{})",
-        sol.solve_time,
-        sol.threads,
-        if sol.threads == 1 { "" } else { "s" }
-    );
-    let _ = writeln!(
-        s,
-        "cost            {:.6} (barrier {:.3e}, decrement {:.2e})",
-        o.cost, o.barrier, o.decrement
-    );
-    let _ = writeln!(
-        s,
-        "grid            {} knots, dt = {} s",
-        sol.t.len(),
-        sol.problem.dt
-    );
-    let _ = writeln!(
-        s,
-        "predicted T_r,d {:.3} s after t_m",
-        sol.problem.descent.rendezvous_time
-    );
-    match sol.rendezvous {
-        Some(r) => {
-            let _ = writeln!(s, "rendezvous      {:.3} s after t_m", r.time);
+    match (s.rendezvous_time_s, &s.errors_at_rendezvous) {
+        (Some(t), Some(e)) => {
             let _ = writeln!(
-                s,
-                "  errors        e_x {:.3} m, e_y {:.3} m, e_chi {:.3} deg, e_v {:.3} m/s",
-                r.e_x,
-                r.e_y,
-                r.e_chi.to_degrees(),
-                r.e_v
+                out,
+                "meeting    the UAV lands on the UGV {t:.1} s after the manoeuvre starts (the descent was planned to take {:.1} s)",
+                s.predicted_rendezvous_time_s
+            );
+            let _ = writeln!(
+                out,
+                "touchdown  UAV minus the UGV's dock: along-track {:.2} m, cross-track {:.2} m, course {:.2} deg, speed {:.2} m/s",
+                e.e_x_m, e.e_y_m, e.e_chi_deg, e.e_v_mps
+            );
+        }
+        _ => {
+            let _ = writeln!(
+                out,
+                "meeting    none: the UAV does not reach the UGV within the {:.1} s horizon",
+                s.horizon_s
+            );
+        }
+    }
+    out.push_str(&limits_lines(s));
+    match s.cost {
+        Some(c) => {
+            let _ = writeln!(
+                out,
+                "cost       {c:.6} (model.md §6: tracking and effort; lower is better)"
             );
         }
         None => {
-            let _ = writeln!(s, "rendezvous      none within the horizon");
+            let _ = writeln!(out, "cost       not finite");
         }
     }
-    s.push_str(&constraints_text(sol));
-    #[cfg(feature = "certify")]
+    if detail == Detail::Verbose {
+        out.push_str(&solver_lines(s));
+    }
+    out
+}
+
+/// The solver's own terms (`--verbose`).
+fn solver_lines(s: &Summary) -> String {
+    let g = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.3e}"));
+    format!(
+        "solver     status {} ({}); {} ({} in the feasibility phase), {}\n           barrier {}, Newton decrement {}, dynamics gap {}\n           T_r,d {:.3} s; grid {} knots, dt = {} s, horizon {:.1} s; workspace {} B\n",
+        s.status,
+        s.status_detail,
+        count(s.iterations, "Newton iteration"),
+        s.feasibility_iterations,
+        count(s.stages, "barrier stage"),
+        g(s.barrier),
+        g(s.newton_decrement),
+        g(s.dynamics_gap),
+        s.predicted_rendezvous_time_s,
+        s.knots,
+        s.dt_s,
+        s.horizon_s,
+        s.workspace_bytes
+    )
+}
+
+/// The polish and certificate texts of a solution, if it has them.
+#[cfg(feature = "certify")]
+pub fn offline_text(sol: &Solution) -> String {
+    let mut s = String::new();
+    if let Some(p) = &sol.polish {
+        s.push_str(&polish_text(p));
+    }
+    for c in [&sol.certificate, &sol.certificate_relaxed]
+        .into_iter()
+        .flatten()
     {
-        if let Some(p) = &sol.polish {
-            s.push_str(&polish_text(p));
-        }
-        for c in [&sol.certificate, &sol.certificate_relaxed]
-            .into_iter()
-            .flatten()
-        {
-            s.push_str(&certificate_text(c));
-        }
+        s.push_str(&certificate_text(c));
     }
     s
 }
 
-/// Which constraints were active (for how long) and which violated (how
-/// badly, where).
-fn constraints_text(sol: &Solution) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let dt = sol.problem.dt;
-    let mut any_active = false;
-    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
-        if st.active_knots > 0 {
-            if !any_active {
-                let _ = writeln!(s, "active constraints (within 0.1 % of range)");
-                any_active = true;
-            }
-            let _ = writeln!(
-                s,
-                "  {:22} {:7.1} s",
-                info.name,
-                st.active_knots as f64 * dt
-            );
-        }
-    }
-    let mut any_violated = false;
-    for (info, st) in CONSTRAINTS.iter().zip(sol.report.stats.iter()) {
-        if st.violated_knots > 0 {
-            if !any_violated {
-                let _ = writeln!(s, "violated constraints");
-                any_violated = true;
-            }
-            let _ = writeln!(
-                s,
-                "  {:22} worst {:.4} {} at t = {:.1} s, on {} knots in [{:.1}, {:.1}] s",
-                info.name,
-                st.worst_violation,
-                info.unit,
-                sol.problem.time(st.worst_knot),
-                st.violated_knots,
-                sol.problem.time(st.first_violated),
-                sol.problem.time(st.last_violated)
-            );
-        }
-    }
-    if !any_violated {
-        let _ = writeln!(s, "violated constraints: none");
-    }
-    s
+/// The polish and certificate texts (none in a build without them).
+#[cfg(not(feature = "certify"))]
+pub fn offline_text(_sol: &Solution) -> String {
+    String::new()
 }
 
 #[cfg(feature = "certify")]

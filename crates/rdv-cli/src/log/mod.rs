@@ -1,6 +1,7 @@
 //! MCAP logs for Foxglove: the topics and schemas ([`schema`]), writing a
 //! [`Solution`](crate::solve::Solution) ([`mod@write`]) and reading a log back
-//! ([`mod@read`]); a simulated flight's log ([`sim`], [`sim_read`]).
+//! ([`mod@read`]); a simulated flight's log ([`sim`], [`sim_read`]); whether
+//! a default-named log may be replaced ([`guard`]).
 //!
 //! Viewer convention: Foxglove's 3D panel is right-handed with `z` up, so
 //! positions are logged in East-North-Up (`x = east`, `y = north`,
@@ -17,6 +18,7 @@
 //! attachment. Log times are the trajectory's own times, so identical runs
 //! give identical files.
 
+pub mod guard;
 pub mod read;
 pub mod schema;
 pub mod sim;

@@ -46,7 +46,7 @@ pub struct SolveArgs {
     /// Aggressiveness index in [0, 1].
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub kaggr: f64,
-    /// Time step \[s\] (overrides the scenario's).
+    /// Time step in seconds (overrides the scenario's).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Output MCAP file; default `SCENARIO_kK.mcap` (for example `straight_k0.50.mcap`).
@@ -58,7 +58,7 @@ pub struct SolveArgs {
     /// Iteration budget.
     #[arg(long)]
     pub max_iter: Option<usize>,
-    /// Wall-clock budget \[s\].
+    /// Wall-clock budget in seconds.
     #[arg(long, allow_negative_numbers = true)]
     pub max_time: Option<f64>,
     /// Threads for the solver's per-knot work; 0: one per core. The
@@ -66,8 +66,12 @@ pub struct SolveArgs {
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub threads: i64,
     /// No progress output.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "verbose")]
     pub quiet: bool,
+    /// Progress and summary in the solver's own terms too (barrier
+    /// stage, Newton decrement, step, first-order directions, grid).
+    #[arg(long)]
+    pub verbose: bool,
     /// Polish the solution by SQP on the hard-constrained problem (clarabel)
     /// and certify the result; the log and summary hold the polished trajectory.
     #[arg(long)]
@@ -94,7 +98,7 @@ pub struct CertifyArgs {
         conflicts_with = "file"
     )]
     pub kaggr: f64,
-    /// Time step \[s\] when no log is given.
+    /// Time step in seconds when no log is given.
     #[arg(long, allow_negative_numbers = true, conflicts_with = "file")]
     pub dt: Option<f64>,
     /// Polish by SQP first and certify the polished trajectory.
@@ -125,15 +129,19 @@ pub struct SweepArgs {
     /// Write one MCAP log per run into this directory.
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
-    /// Time step \[s\].
+    /// Time step in seconds (overrides the scenario's).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Threads for the solver's per-knot work; 0: one per core.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub threads: i64,
     /// No progress output.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "verbose")]
     pub quiet: bool,
+    /// Each run's progress in the solver's terms (by default only the
+    /// table's rows, each as its run finishes).
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `rdv inspect`
@@ -151,9 +159,14 @@ pub struct InspectArgs {
 /// `rdv scenario`
 #[derive(Args)]
 pub struct ScenarioArgs {
-    /// Built-in scenario.
+    /// Built-in scenario: straight or turn90.
     #[arg(long, default_value = "straight")]
     pub name: String,
+    /// The copy's `name` (its logs' default file names start with it);
+    /// default: the built-in's name with `-copy`, so that the copy's logs
+    /// never replace the built-in scenario's.
+    #[arg(long = "as", value_name = "NAME")]
+    pub as_name: Option<String>,
 }
 
 /// `rdv check`

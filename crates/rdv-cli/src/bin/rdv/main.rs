@@ -49,13 +49,25 @@ fn without_certify() -> Error {
     )
 }
 
+/// A command-line error in the one error style: clap's text without its
+/// own `error: ` prefix, its usage and hint kept on the following lines.
+fn usage_message(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let text = text.trim_end();
+    text.strip_prefix("error: ").unwrap_or(text).to_string()
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        Err(e) if !e.use_stderr() => {
+            // --help and --version
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("rdv: error: {}", usage_message(&e));
+            return ExitCode::from(2);
         }
     };
     match run(cli) {

@@ -2,12 +2,15 @@
 
 use crate::args::{CheckArgs, ScenarioArgs};
 use rdv_cli::error::Error;
-use rdv_cli::scenario_file::{builtin_text, ScenarioFile};
+use rdv_cli::scenario_file::{builtin_text, renamed, ScenarioFile};
 use std::process::ExitCode;
 
-/// Runs `rdv scenario`: the built-in file's text.
+/// Runs `rdv scenario`: the built-in file's text, named `--as NAME` (by
+/// default `NAME-copy`, so a copy's logs never take the built-in's names).
 pub fn print(a: ScenarioArgs) -> Result<ExitCode, Error> {
-    print!("{}", builtin_text(&a.name)?);
+    let text = builtin_text(&a.name)?;
+    let name = a.as_name.unwrap_or_else(|| format!("{}-copy", a.name));
+    print!("{}", renamed(text, &name)?);
     Ok(ExitCode::SUCCESS)
 }
 

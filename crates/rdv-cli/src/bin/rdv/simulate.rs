@@ -11,7 +11,7 @@ use rdv_cli::sim::summary::SimSummary;
 use rdv_cli::sim::{simulate, SimOverrides};
 use rdv_cli::summary::Timing;
 use rdv_cli::text::simulation_text;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Runs `rdv simulate`: exit 0 landed or aborted (safe), 3 missed.
@@ -20,13 +20,15 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
     let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
-    let out = a.out.unwrap_or_else(|| {
-        PathBuf::from(format!(
-            "{}_k{}_sim.mcap",
-            file.name,
-            rdv_cli::solve::format_k(k)
-        ))
-    });
+    let out = match a.out {
+        Some(out) => out,
+        None => {
+            let name = format!("{}_k{}_sim.mcap", file.name, rdv_cli::solve::format_k(k));
+            // a default name never replaces another scenario's log
+            rdv_cli::log::guard::check_replaceable(Path::new(&name), &text)?;
+            PathBuf::from(name)
+        }
+    };
     check_writable(&out)?;
     let summary_out = a.summary_json.as_deref().map(Output::parse);
     if let Some(o) = &summary_out {

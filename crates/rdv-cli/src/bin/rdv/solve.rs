@@ -4,12 +4,13 @@ use crate::args::SolveArgs;
 use crate::progress::Progress;
 use rdv_cli::error::Error;
 use rdv_cli::files::{check_writable, Output};
+use rdv_cli::log::guard::check_replaceable;
 use rdv_cli::log::write_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::solve::{default_file_name, solve_scenario, Solution};
 use rdv_cli::summary::{converged, Summary, Timing};
-use rdv_cli::text::human_summary;
+use rdv_cli::text::{offline_text, summary_text, Detail};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -19,9 +20,15 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
     let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
-    let out = a
-        .out
-        .unwrap_or_else(|| PathBuf::from(default_file_name(&file.name, k)));
+    let out = match a.out {
+        Some(out) => out,
+        None => {
+            // a default name never replaces another scenario's log
+            let out = PathBuf::from(default_file_name(&file.name, k));
+            check_replaceable(&out, &text)?;
+            out
+        }
+    };
     check_writable(&out)?;
     let summary_out = a.summary_json.as_deref().map(Output::parse);
     if let Some(o) = &summary_out {
@@ -40,19 +47,32 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     if offline {
         return Err(crate::without_certify());
     }
-    let mut progress = Progress::from_quiet(a.quiet).sink();
-    let mut sol = solve_scenario(&file, &text, k, &overrides, caller, &mut *progress)?;
+    let (_, settings) = file.to_core()?;
+    let mut progress = Progress::from_flags(a.quiet, a.verbose).sink(&settings, "");
+    let sol = solve_scenario(&file, &text, k, &overrides, caller, &mut |r| progress.on(r));
+    progress.finish();
+    let mut sol = sol?;
     if offline {
         polish_and_certify(&mut sol, a.polish);
     }
     write_mcap(&sol, &out)?;
-    let summary = Summary::of(&sol, Timing::Include).to_value();
-    let pretty =
-        serde_json::to_string_pretty(&summary).map_err(|e| Error::Internal(e.to_string()))?;
+    let summary = Summary::of(&sol, Timing::Include);
+    let pretty = serde_json::to_string_pretty(&summary.to_value())
+        .map_err(|e| Error::Internal(e.to_string()))?;
     if let Some(o) = &summary_out {
         o.write(&pretty)?;
     }
-    let report = format!("{}log             {}\n", human_summary(&sol), out.display());
+    let detail = if a.verbose {
+        Detail::Verbose
+    } else {
+        Detail::Plain
+    };
+    let report = format!(
+        "{}{}log        {}\n",
+        summary_text(&summary, detail),
+        offline_text(&sol),
+        out.display()
+    );
     // the summary JSON on standard output keeps it parseable: the report goes to stderr
     if summary_out.as_ref().is_some_and(Output::is_stdout) {
         eprint!("{report}");

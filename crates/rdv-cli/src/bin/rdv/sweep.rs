@@ -4,10 +4,11 @@ use crate::args::SweepArgs;
 use crate::progress::Progress;
 use rdv_cli::error::Error;
 use rdv_cli::files::{check_writable, write_atomic};
+use rdv_cli::log::guard::check_replaceable;
 use rdv_cli::log::write_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
 use rdv_cli::scenario_file::ScenarioFile;
-use rdv_cli::solve::solve_scenario;
+use rdv_cli::solve::{default_file_name, solve_scenario};
 use rdv_cli::summary::converged;
 use rdv_cli::sweep::SweepRow;
 use std::process::ExitCode;
@@ -31,17 +32,34 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Error> {
     if let Some(p) = &a.csv {
         check_writable(p)?;
     }
+    // default names never replace another scenario's logs: checked before the first solve
+    if let Some(d) = &a.out_dir {
+        for k in &a.kaggr {
+            check_replaceable(&d.join(default_file_name(&file.name, *k)), &text)?;
+        }
+    }
     let overrides = Overrides {
         dt: a.dt,
         threads: Some(threads),
         ..Overrides::default()
     };
+    let (_, settings) = file.to_core()?;
+    // the rows are the progress: per-iteration lines only with --verbose
+    let progress = match Progress::from_flags(a.quiet, a.verbose) {
+        Progress::Shown => Progress::LiveOnly,
+        other => other,
+    };
     let mut csv = vec![SweepRow::CSV_HEADER.to_string()];
     println!("{}", SweepRow::table_header());
     let mut all_converged = true;
     for k in a.kaggr {
-        let mut progress = Progress::from_quiet(a.quiet).sink();
-        let sol = solve_scenario(&file, &text, k, &overrides, caller, &mut *progress)?;
+        if progress == Progress::Verbose {
+            eprintln!("k_aggr = {k}");
+        }
+        let mut sink = progress.sink(&settings, &format!("k_aggr = {k}: "));
+        let sol = solve_scenario(&file, &text, k, &overrides, caller, &mut |r| sink.on(r));
+        sink.finish();
+        let sol = sol?;
         all_converged &= converged(&sol.outcome.status);
         if let Some(d) = &a.out_dir {
             write_mcap(&sol, &d.join(sol.default_file_name()))?;
