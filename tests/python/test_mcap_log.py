@@ -103,3 +103,42 @@ def test_inspect_agrees(run):
     out = subprocess.run([RDV, "inspect", str(log)], check=True, capture_output=True, text=True).stdout
     assert f"/rdv/state     rdv.State                {summary['knots']} messages" in out
     assert f"/rdv/solver    rdv.SolverIteration      {summary['iterations']} messages" in out
+
+
+def _has_path(message, path):
+    """Whether a Foxglove message path's fields (`a.b.c`) lead to a number in `message`."""
+    value = message
+    for field in path.split("."):
+        if not isinstance(value, dict) or field not in value:
+            return False
+        value = value[field]
+    return value is None or isinstance(value, (int, float))
+
+
+def test_foxglove_solve_layout_reads_what_the_log_has(run):
+    log, _ = run
+    first = {}
+    with open(log, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages():
+            first.setdefault(channel.topic, json.loads(message.data))
+    layout = json.loads((ROOT / "docs" / "foxglove" / "rdv-solve.json").read_text())
+    configs = layout["configById"]
+    paths = [p["value"] for c in configs.values() for p in c.get("paths", [])]
+    assert len(paths) >= 14
+    for path in paths:
+        topic = next((t for t in first if path.startswith(t + ".")), None)
+        assert topic is not None, path
+        assert _has_path(first[topic], path[len(topic) + 1 :]), path
+    titles = " ".join(c.get("title", "") for c in configs.values())
+    for what in ["height", "airspeed", "load factor", "thrust", "constraint margins"]:
+        assert what in titles, what
+    # the 3D panel shows the scene (both paths, the rendezvous point) and both vehicles
+    three_d = next(c for k, c in configs.items() if k.startswith("3D!"))
+    assert set(three_d["topics"]) == {"/scene"}
+    assert set(three_d["transforms"]) == {"frame:uav", "frame:ugv"}
+    assert three_d["followTf"] == "uav"
+
+    def panels(node):
+        return [node] if isinstance(node, str) else panels(node["first"]) + panels(node["second"])
+
+    assert sorted(panels(layout["layout"])) == sorted(configs)

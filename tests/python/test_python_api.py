@@ -106,9 +106,14 @@ def test_bad_input_raises_the_cli_message(tmp_path, old, new):
 def test_missing_file_and_unwritable_output(solved, tmp_path):
     missing = tmp_path / "no" / "such.toml"
     cli = subprocess.run([RDV, "check", str(missing)], capture_output=True, text=True)
-    with pytest.raises(rdv.ScenarioError) as e:
+    assert cli.returncode == 2 and str(missing) in cli.stderr
+    with pytest.raises(FileNotFoundError) as e:
         rdv.Scenario.load(missing)
-    assert str(e.value) == cli.stderr.strip().removeprefix("rdv: error: ")
+    assert e.value.errno == 2 and e.value.filename == str(missing)
+    with pytest.raises(FileNotFoundError):
+        rdv.read_mcap(tmp_path / "no.mcap")
+    with pytest.raises(FileNotFoundError):
+        rdv.certify(tmp_path / "no.mcap")
     with pytest.raises(rdv.ScenarioError, match="nonexistent-dir"):
         solved.to_mcap("/nonexistent-dir/x.mcap")
     assert not pathlib.Path("/nonexistent-dir").exists()
@@ -119,13 +124,19 @@ def test_bad_kaggr_and_options():
     # the parameter as Python calls it, never the command line's flag
     for kwargs, name in [({"kaggr": 1.5}, "kaggr"), ({"dt": 0.0}, "dt"), ({"max_time": -1.0}, "max_time"),
                          ({"max_iter": 0}, "max_iter")]:
-        with pytest.raises(rdv.ScenarioError, match=rf"\b{name} = ") as e:
+        with pytest.raises(rdv.ScenarioError, match=rf"^{name}=\S+ is outside the allowed range: ") as e:
             rdv.solve(sc, **{"kaggr": 0.5, **kwargs})
         assert "--" not in str(e.value), str(e.value)
+    with pytest.raises(ValueError) as e:
+        rdv.solve(sc, kaggr=2)
+    assert str(e.value) == "kaggr=2 is outside the allowed range: 0 <= k_aggr <= 1"
     with pytest.raises(rdv.ScenarioError, match="unknown scenario"):
         rdv.Scenario.builtin("loop")
-    with pytest.raises(rdv.ScenarioError, match="unknown state"):
-        rdv.solve(sc, kaggr=0.5, max_iter=1).state("e_q")
+    short = rdv.solve(sc, kaggr=0.5, max_iter=1)
+    with pytest.raises(KeyError, match="unknown state"):
+        short.state("e_q")
+    with pytest.raises(KeyError, match="unknown input"):
+        short.input("u9")
 
 
 def test_any_thread_count_gives_the_same_solution(solved):
@@ -137,7 +148,7 @@ def test_any_thread_count_gives_the_same_solution(solved):
         assert other.cost == solved.cost
         assert other.summary()["iterations"] == solved.summary()["iterations"]
     for bad in [-1, 257]:
-        with pytest.raises(rdv.ScenarioError, match=r"\bthreads = "):
+        with pytest.raises(rdv.ScenarioError, match=r"^threads=-?\d+ is outside"):
             rdv.solve(sc, kaggr=0.5, threads=bad)
 
 
@@ -157,10 +168,14 @@ def test_plots_and_figures(solved, tmp_path):
     fig.savefig(png)
     assert png.stat().st_size > 10_000
     out = tmp_path / "figs"
-    subprocess.run(
+    said = subprocess.run(
         [sys.executable, "-m", "rdv.figures", "--out", str(out), "--scenarios", "straight", "--kaggr", "0,1"],
-        check=True, capture_output=True,
-    )
+        check=True, capture_output=True, text=True,
+    ).stdout.splitlines()
+    # progress: a line per solve as it finishes, then each file
+    assert said[0].startswith("[1/2] solving straight at k_aggr = 0 ... converged in "), said
+    assert said[1].startswith("[2/2] solving straight at k_aggr = 1 ... converged in "), said
+    assert said[2:] == [f"wrote {out / 'straight_sweep.png'}", f"wrote {out / 'straight_paths.png'}"]
     for name in ["straight_sweep.png", "straight_paths.png"]:
         assert (out / name).stat().st_size > 10_000, name
 

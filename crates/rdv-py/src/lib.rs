@@ -8,7 +8,7 @@
 #![allow(unsafe_code)] // pyo3's macros expand to FFI glue
 
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use pyo3::IntoPyObjectExt;
@@ -29,6 +29,7 @@ use rdv_cli::sim::summary::SimSummary;
 use rdv_cli::sim::{simulate as fly, SimOverrides, Simulation};
 use rdv_cli::solve::{solve_scenario, Solution};
 use rdv_cli::summary::{Summary, Timing};
+use rdv_cli::text::{self, Detail};
 use rdv_core::constraints::CONSTRAINTS;
 use rdv_core::model::{input, state};
 use rdv_core::pronto::IterationRecord;
@@ -44,7 +45,33 @@ pyo3::create_exception!(
 fn to_py(e: Error) -> PyErr {
     match e {
         Error::Internal(m) => PyRuntimeError::new_err(m),
+        // a keyword argument, in Python's terms: `kaggr=2 is outside ...`
+        Error::Input {
+            field,
+            value,
+            allowed,
+        } if is_keyword(&field) => ScenarioError::new_err(format!(
+            "{field}={value} is outside the allowed range: {allowed}"
+        )),
         other => ScenarioError::new_err(other.to_string()),
+    }
+}
+
+/// Whether an error's field is a Python keyword argument (not a scenario key).
+fn is_keyword(field: &str) -> bool {
+    !field.is_empty() && field.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// `FileNotFoundError` (errno, message, path) for a path that does not exist.
+fn existing(path: &std::path::Path) -> PyResult<()> {
+    if path.exists() {
+        Ok(())
+    } else {
+        Err(PyFileNotFoundError::new_err((
+            2,
+            "No such file or directory",
+            path.display().to_string(),
+        )))
     }
 }
 
@@ -166,6 +193,7 @@ fn parse_scenario<'py>(py: Python<'py>, text: &str, origin: &str) -> PyResult<Bo
 /// Reads a scenario file's text (errors as the CLI reports them).
 #[pyfunction]
 fn read_scenario_text(path: std::path::PathBuf) -> PyResult<String> {
+    existing(&path)?;
     read_text(&path).map_err(to_py)
 }
 
@@ -219,10 +247,20 @@ fn solve(
 /// plus the attached scenario's text under `scenario_text`.
 #[pyfunction]
 fn read_mcap<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    existing(&path)?;
     let log = py.detach(|| read_log(&path)).map_err(to_py)?;
     let d = solution_data(py, &log.states, &log.iterations, &log.summary)?;
     d.set_item("scenario_text", log.scenario_text)?;
     Ok(d)
+}
+
+/// The human summary of a solve from its summary JSON (as `rdv solve`
+/// prints it).
+#[pyfunction]
+fn summary_text(json: &str) -> PyResult<String> {
+    let s: Summary = serde_json::from_str(json)
+        .map_err(|e| ScenarioError::new_err(format!("not an rdv summary: {e}")))?;
+    Ok(text::summary_text(&s, Detail::Plain))
 }
 
 /// A certificate as JSON, with the relaxed one (if any) under `relaxed`.
@@ -237,6 +275,7 @@ fn certificate_value(cert: &Certificate, relaxed: Option<&Certificate>) -> Value
 /// Certifies the trajectory of an MCAP log written by rdv: the certificate as a dict.
 #[pyfunction]
 fn certify_mcap<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    existing(&path)?;
     let (cert, relaxed) = py
         .detach(|| {
             let log = read_log(&path)?;
@@ -424,5 +463,6 @@ fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(certify_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(summary_text, m)?)?;
     Ok(())
 }

@@ -27,6 +27,7 @@ __all__ = [
     "Scenario",
     "Solution",
     "ScenarioError",
+    "Summary",
     "Simulation",
     "solve",
     "simulate",
@@ -55,7 +56,8 @@ class Scenario:
 
     @classmethod
     def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
-        """Reads a scenario file (a missing file is a :class:`ScenarioError` too)."""
+        """Reads a scenario file: :class:`FileNotFoundError` if there is none,
+        :class:`ScenarioError` (a ``ValueError``) if it is not a valid scenario."""
         return cls(_rdv.read_scenario_text(os.fspath(path)), str(path))
 
     @classmethod
@@ -131,6 +133,14 @@ class Scenario:
         return f"Scenario({self.name!r})"
 
 
+class Summary(Dict[str, Any]):
+    """A solve's summary: the CLI's summary JSON as a dictionary, printed
+    (``str``/``print``) as ``rdv solve`` prints it, in words."""
+
+    def __str__(self) -> str:
+        return str(_rdv.summary_text(json.dumps(dict(self)))).rstrip("\n")
+
+
 class Solution:
     """A trajectory: arrays over the knots (numpy, float64) and the run summary."""
 
@@ -152,13 +162,13 @@ class Solution:
     def state(self, name: str) -> Array:
         """A state column by its model.md §4 name (``e_x`` ... ``s_G``)."""
         if name not in STATE_NAMES:
-            raise ScenarioError(f"unknown state {name!r}: allowed {', '.join(STATE_NAMES)}")
+            raise KeyError(f"unknown state {name!r}: allowed {', '.join(STATE_NAMES)}")
         return self.x[:, STATE_NAMES.index(name)]
 
     def input(self, name: str) -> Array:
         """An input column by its model.md §4 name (``u1`` ... ``u4``)."""
         if name not in INPUT_NAMES:
-            raise ScenarioError(f"unknown input {name!r}: allowed {', '.join(INPUT_NAMES)}")
+            raise KeyError(f"unknown input {name!r}: allowed {', '.join(INPUT_NAMES)}")
         return self.u[:, INPUT_NAMES.index(name)]
 
     @property
@@ -205,9 +215,10 @@ class Solution:
         p = self._summary.get("polish")
         return None if p is None else dict(p)
 
-    def summary(self) -> Dict[str, Any]:
-        """The CLI's summary JSON, as a dictionary."""
-        return dict(json.loads(json.dumps(self._summary)))
+    def summary(self) -> Summary:
+        """The CLI's summary JSON, as a dictionary (a copy) that prints as
+        ``rdv solve``'s summary: ``print(sol.summary())``."""
+        return Summary(json.loads(json.dumps(self._summary)))
 
     def to_mcap(self, path: "os.PathLike[str] | str") -> None:
         """Writes the MCAP log (as ``rdv solve --out`` does)."""
@@ -260,8 +271,13 @@ def sweep(scenario: Scenario, kaggrs: Sequence[float]) -> List[Solution]:
 
 
 def read_mcap(path: "os.PathLike[str] | str") -> Solution:
-    """Reads an MCAP log written by ``rdv solve`` (or ``Solution.to_mcap``)."""
-    return Solution(_rdv.read_mcap(os.fspath(path)))
+    """Reads an MCAP log written by ``rdv solve`` (or ``Solution.to_mcap``),
+    with its scenario restored from the log's ``scenario.toml`` attachment:
+    :class:`FileNotFoundError` if there is no such file, :class:`ScenarioError`
+    if it is not an rdv log."""
+    data = _rdv.read_mcap(os.fspath(path))
+    scenario = Scenario(data["scenario_text"], f"{path} (its scenario.toml)")
+    return Solution(data, None, scenario)
 
 
 def certify(source: "Solution | os.PathLike[str] | str") -> Dict[str, Any]:

@@ -10,21 +10,29 @@ from . import Simulation, Solution
 
 
 def _plt() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # the backend is the caller's: a notebook's, a desktop's, or Agg chosen by the script
     import matplotlib.pyplot as plt
 
     return plt
 
 
+def _limits(sol: Solution) -> dict[str, float]:
+    """The solution's scenario limits; a solution without a scenario cannot be plotted truthfully."""
+    if sol.scenario is None:
+        raise ValueError(
+            "this solution has no scenario, so its bounds are unknown: solve it with rdv.solve "
+            "or read it with rdv.read_mcap (which restores the log's scenario)"
+        )
+    return sol.scenario.limits
+
+
 def _bounds(sol: Solution) -> dict[str, tuple[float, float]]:
-    lim = sol.scenario.limits if sol.scenario is not None else {}
+    lim = _limits(sol)
     return {
-        "gamma": (lim.get("flight_path_min_deg", -6.0), lim.get("flight_path_max_deg", 10.0)),
-        "u1": (0.0, lim.get("thrust_max_n", 2.0)),
-        "u3": (-lim.get("lift_coefficient_max", 0.7), lim.get("lift_coefficient_max", 0.7)),
-        "n": (lim.get("load_factor_min", 0.95), lim.get("load_factor_max", 1.05)),
+        "gamma": (lim["flight_path_min_deg"], lim["flight_path_max_deg"]),
+        "u1": (0.0, lim["thrust_max_n"]),
+        "u3": (-lim["lift_coefficient_max"], lim["lift_coefficient_max"]),
+        "n": (lim["load_factor_min"], lim["load_factor_max"]),
     }
 
 
@@ -80,9 +88,13 @@ def plot_path_3d(sols: Sequence[Solution], title: str = "") -> Any:
     return fig
 
 
-def plot_lateral(sols: Sequence[Solution], a_max: float = 3.0, title: str = "") -> Any:
-    """Lateral panels for a turn: e_y, roll, and the UGV's acceleration against its friction circle."""
+def plot_lateral(sols: Sequence[Solution], a_max: Optional[float] = None, title: str = "") -> Any:
+    """Lateral panels for a turn: e_y, roll, and the UGV's acceleration against its friction circle
+    (radius ``a_max`` [m/s^2], by default the scenario's ``limits.ugv_accel_max_m_s2``)."""
     plt = _plt()
+    lim = _limits(sols[0])
+    if a_max is None:
+        a_max = float(lim["ugv_accel_max_m_s2"])
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     for s in sols:
         label = f"k_aggr = {s.kaggr:g}"
@@ -93,7 +105,7 @@ def plot_lateral(sols: Sequence[Solution], a_max: float = 3.0, title: str = "") 
         axes[2].plot(s.t, a_max * np.sqrt(np.clip(1.0 - margin, 0.0, None)), label=label)
     axes[0].set_title("lateral error e_y [m]", fontsize=10)
     axes[1].set_title("roll [deg]", fontsize=10)
-    roll_max = sols[0].scenario.limits.get("roll_max_deg", 24.0) if sols[0].scenario else 24.0
+    roll_max = lim["roll_max_deg"]
     for v in (-roll_max, roll_max):
         axes[1].axhline(v, ls="--", color="k", lw=0.8)
     axes[2].set_title("UGV acceleration magnitude [m/s^2] (friction circle dashed)", fontsize=10)
