@@ -251,3 +251,34 @@ fn a_default_log_name_never_replaces_another_scenarios_log() {
     );
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn flag_errors_name_the_value_and_the_allowed_range() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, says) in [
+        (
+            &["solve", "--kaggr", "-inf"][..],
+            "rdv: error: invalid --kaggr = -inf: allowed 0 <= k_aggr <= 1",
+        ),
+        (
+            &["solve", "--max-iter", "1.5"],
+            "rdv: error: invalid value '1.5' for '--max-iter <MAX_ITER>': allowed a whole number >= 1",
+        ),
+        (
+            &["solve", "--threads", "99999999999"],
+            "rdv: error: invalid --threads = 99999999999: allowed 0 (one per core) to 256",
+        ),
+        (
+            &["solve", "--threads", "two"],
+            "rdv: error: invalid value 'two' for '--threads <THREADS>': allowed a whole number from 0 (one per core) to 256",
+        ),
+        (
+            &["simulate", "--seed", "-3"],
+            "rdv: error: invalid value '-3' for '--seed <SEED>': allowed a whole number from 0 to 18446744073709551615",
+        ),
+    ] {
+        let (code, _, err) = run(dir.path(), args);
+        assert_eq!(code, 2, "{args:?}");
+        assert_eq!(err.lines().next().unwrap_or(""), says, "{args:?}: {err}");
+    }
+}

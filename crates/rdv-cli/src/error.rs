@@ -32,6 +32,11 @@ pub enum Error {
     Usage(String),
     /// Not the user's fault.
     Internal(String),
+    /// Standard output was closed by its reader (`rdv inspect F | head
+    /// -1`): the command ends quietly, as a program killed by SIGPIPE.
+    ClosedOutput,
+    /// Writing to standard output failed otherwise (a full device).
+    Output(String),
 }
 
 impl Error {
@@ -65,10 +70,12 @@ impl Error {
         }
     }
 
-    /// Process exit code: 2 for bad input, 1 for internal errors.
+    /// Process exit code: 2 for bad input, 1 for internal errors and
+    /// failed writes to standard output, 141 (128 + SIGPIPE) for a closed one.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Internal(_) => 1,
+            Error::Internal(_) | Error::Output(_) => 1,
+            Error::ClosedOutput => 141,
             _ => 2,
         }
     }
@@ -143,20 +150,46 @@ impl fmt::Display for Error {
                 allowed,
             } => {
                 let a = value.abs();
-                if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
-                    write!(f, "invalid {field} = {value:e}: allowed {allowed}")
+                // whole numbers as written (a thread count is no float)
+                let shown = if value.fract() == 0.0 && a < 9.007e15 {
+                    format!("{value:.0}")
+                } else if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+                    format!("{value:e}")
                 } else {
-                    write!(f, "invalid {field} = {value}: allowed {allowed}")
+                    format!("{value}")
+                };
+                if field.contains(' ') {
+                    // a phrase naming where the value came from
+                    write!(f, "{field} = {shown}, allowed {allowed}")
+                } else {
+                    write!(f, "invalid {field} = {shown}: allowed {allowed}")
                 }
             }
             Error::Parse { origin, message } => {
-                write!(f, "cannot parse {origin}: {}", message.trim_end())
+                write!(f, "cannot parse {origin}: {}", excerpt(message.trim_end()))
             }
             Error::Io { path, message } => write!(f, "{path}: {message}"),
             Error::Usage(m) => write!(f, "{m}"),
             Error::Internal(m) => write!(f, "internal error: {m}"),
+            Error::ClosedOutput => write!(f, "standard output was closed"),
+            Error::Output(m) => write!(f, "cannot write to standard output: {m}"),
         }
     }
 }
 
 impl std::error::Error for Error {}
+
+/// Most characters of one line of user input an error quotes.
+const EXCERPT: usize = 200;
+
+/// `text` with every line cut to [`EXCERPT`] characters (`...` where cut):
+/// a parser quotes the offending line, which may be megabytes long.
+pub(crate) fn excerpt(text: &str) -> String {
+    text.lines()
+        .map(|l| match l.char_indices().nth(EXCERPT) {
+            Some((i, _)) => format!("{}...", &l[..i]),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}

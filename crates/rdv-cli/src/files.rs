@@ -12,14 +12,89 @@ fn io_error(path: &Path, e: impl std::fmt::Display) -> Error {
     }
 }
 
-/// Reads a text file.
-pub fn read_text(path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|e| io_error(path, e))
+/// Most bytes a scenario file may have (1 MiB; the built-in ones have 5 kB).
+pub const SCENARIO_LIMIT: u64 = 1 << 20;
+
+/// Most bytes a log may have by default (4 GiB; a straight solve's log has
+/// about 3 MB, a simulated flight's about 30 MB); the environment variable
+/// `RDV_MAX_LOG_BYTES` sets another limit.
+pub const LOG_LIMIT: u64 = 4 << 30;
+
+/// The log limit in effect: `RDV_MAX_LOG_BYTES` if it is set to a whole
+/// number, else [`LOG_LIMIT`].
+pub fn log_limit() -> u64 {
+    std::env::var("RDV_MAX_LOG_BYTES")
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(LOG_LIMIT)
 }
 
-/// Reads a binary file.
+/// What a path that is not a regular file is.
+fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_dir() {
+        return "directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "FIFO";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "device";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+    }
+    "special file"
+}
+
+/// Reads at most `limit` bytes of the regular file at `path` (`what` names
+/// it in errors): anything else (a device, a FIFO, a directory) is refused
+/// without being opened, so nothing blocks or reads forever.
+fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
+    if !meta.is_file() {
+        let message = format!(
+            "not a regular file (a {}); a {what} must be a regular file",
+            kind_of(&meta)
+        );
+        return Err(io_error(path, message));
+    }
+    let over = |len: u64| {
+        io_error(
+            path,
+            format!("{len} bytes, over the {limit}-byte limit of a {what}"),
+        )
+    };
+    if meta.len() > limit {
+        return Err(over(meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(path, e))?;
+    // a file that grew while it was read
+    if bytes.len() as u64 > limit {
+        return Err(over(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// Reads a scenario file (UTF-8, at most [`SCENARIO_LIMIT`] bytes, a
+/// regular file).
+pub fn read_text(path: &Path) -> Result<String, Error> {
+    let bytes = read_limited(path, SCENARIO_LIMIT, "scenario file")?;
+    String::from_utf8(bytes).map_err(|e| io_error(path, format!("not UTF-8 text: {e}")))
+}
+
+/// Reads a log (at most [`log_limit`] bytes, a regular file).
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, Error> {
-    std::fs::read(path).map_err(|e| io_error(path, e))
+    read_limited(path, log_limit(), "log")
 }
 
 /// Fails early, before any solve, if `path` cannot be written.
@@ -94,11 +169,29 @@ impl Output {
     /// Writes `text`: a line on standard output, or the file's whole content.
     pub fn write(&self, text: &str) -> Result<(), Error> {
         match self {
-            Output::Stdout => {
-                println!("{text}");
-                Ok(())
-            }
+            Output::Stdout => print_out(&format!("{text}\n")),
             Output::File(p) => write_atomic(p, text.as_bytes()),
         }
     }
+}
+
+/// Writes `text` to standard output and flushes it: a reader that closed
+/// the pipe is [`Error::ClosedOutput`], any other failure (a full device)
+/// [`Error::Output`]; never a panic.
+pub fn print_out(text: &str) -> Result<(), Error> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Error::ClosedOutput,
+            _ => Error::Output(e.to_string()),
+        })
+}
+
+/// Writes `text` to standard error, ignoring failures (progress and error
+/// messages have nowhere else to go).
+pub fn print_err(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }

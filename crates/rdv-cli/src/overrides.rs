@@ -15,6 +15,8 @@ pub enum Caller {
     CommandLine,
     /// The Python module: `kaggr`, `dt`, `max_iter`, ...
     Python,
+    /// A log's `rdv.run` metadata (`rdv certify LOG`): `kaggr`, `dt_s`.
+    Log,
 }
 
 /// A parameter a caller gives.
@@ -47,6 +49,11 @@ impl Caller {
             (Caller::Python, MaxIterations) => "max_iter",
             (Caller::Python, MaxTime) => "max_time",
             (Caller::Python, Threads) => "threads",
+            (Caller::Log, Kaggr) => "the log's metadata has kaggr",
+            (Caller::Log, Dt) => "the log's metadata has dt_s",
+            (Caller::Log, MaxIterations) => "the log's metadata has max_iterations",
+            (Caller::Log, MaxTime) => "the log's metadata has max_time_s",
+            (Caller::Log, Threads) => "the log's metadata has threads",
         }
     }
 

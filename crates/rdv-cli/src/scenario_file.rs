@@ -46,16 +46,8 @@ pub fn check_name(name: &str) -> Result<(), Error> {
     } else {
         Err(Error::Usage(format!(
             "invalid scenario name '{}': allowed 1 to 64 of A-Z a-z 0-9 _ . -, not starting with '.'",
-            excerpt(name)
+            crate::error::excerpt(name)
         )))
-    }
-}
-
-/// At most 200 characters of `s` (error messages quote user input).
-fn excerpt(s: &str) -> String {
-    match s.char_indices().nth(200) {
-        Some((i, _)) => format!("{}...", &s[..i]),
-        None => s.to_string(),
     }
 }
 

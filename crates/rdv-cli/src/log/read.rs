@@ -4,7 +4,7 @@
 use crate::error::Error;
 use crate::files::read_bytes;
 use crate::nlp::Trajectory;
-use crate::overrides::{Caller, Overrides};
+use crate::overrides::{check_kaggr, Caller, Overrides};
 use crate::record::StateRecord;
 use crate::scenario_file::ScenarioFile;
 use crate::solve::build_problem;
@@ -113,7 +113,8 @@ pub fn logged_trajectory(path: &Path, log: &LogContents) -> Result<(Problem, Tra
         dt: Some(log.summary.dt_s),
         ..Overrides::default()
     };
-    let (_, problem, _) = build_problem(&file, log.summary.kaggr, &overrides, Caller::CommandLine)?;
+    let kaggr = check_kaggr(log.summary.kaggr, Caller::Log)?;
+    let (_, problem, _) = build_problem(&file, kaggr, &overrides, Caller::Log)?;
     let (x, u) = (log.x(), log.u());
     if x.len() != problem.knots() {
         return Err(bad(format!(

@@ -56,7 +56,7 @@ impl SimOverrides {
             if !(w.is_finite() && w >= 0.0) {
                 let name = match caller {
                     Caller::CommandLine => "--w20",
-                    Caller::Python => "w20",
+                    Caller::Python | Caller::Log => "w20",
                 };
                 return Err(Error::input(name, w, "a finite number >= 0 [m/s]"));
             }

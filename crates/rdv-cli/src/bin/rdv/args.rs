@@ -44,10 +44,15 @@ pub struct SolveArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Aggressiveness index in [0, 1].
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        allow_negative_numbers = true,
+        allow_hyphen_values = true
+    )]
     pub kaggr: f64,
     /// Time step in seconds (overrides the scenario's).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Output MCAP file; default `SCENARIO_kK.mcap` (for example `straight_k0.50.mcap`).
     #[arg(long)]
@@ -56,14 +61,14 @@ pub struct SolveArgs {
     #[arg(long)]
     pub summary_json: Option<String>,
     /// Iteration budget.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = at_least_one)]
     pub max_iter: Option<usize>,
     /// Wall-clock budget in seconds.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
     pub max_time: Option<f64>,
     /// Threads for the solver's per-knot work; 0: one per core. The
     /// solution is the same to the last bit on any number.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = thread_count)]
     pub threads: i64,
     /// No progress output.
     #[arg(long, conflicts_with = "verbose")]
@@ -95,11 +100,17 @@ pub struct CertifyArgs {
         long,
         default_value_t = 0.5,
         allow_negative_numbers = true,
+        allow_hyphen_values = true,
         conflicts_with = "file"
     )]
     pub kaggr: f64,
     /// Time step in seconds when no log is given.
-    #[arg(long, allow_negative_numbers = true, conflicts_with = "file")]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        allow_hyphen_values = true,
+        conflicts_with = "file"
+    )]
     pub dt: Option<f64>,
     /// Polish by SQP first and certify the polished trajectory.
     #[arg(long)]
@@ -120,7 +131,8 @@ pub struct SweepArgs {
         long,
         value_delimiter = ',',
         default_value = "0,0.25,0.5,0.75,1",
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        allow_hyphen_values = true
     )]
     pub kaggr: Vec<f64>,
     /// Write the table as CSV.
@@ -130,10 +142,10 @@ pub struct SweepArgs {
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
     /// Time step in seconds (overrides the scenario's).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Threads for the solver's per-knot work; 0: one per core.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = thread_count)]
     pub threads: i64,
     /// No progress output.
     #[arg(long, conflicts_with = "verbose")]
@@ -184,28 +196,33 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Aggressiveness index in [0, 1].
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        allow_negative_numbers = true,
+        allow_hyphen_values = true
+    )]
     pub kaggr: f64,
     /// Turbulence level (MIL-F-8785C: W20 of 15, 30, 45 kt).
     #[arg(long, value_parser = ["none", "light", "moderate", "severe"])]
     pub turbulence: Option<String>,
     /// Wind speed at 20 ft that sets the turbulence, in m/s (instead of a level).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
     pub w20: Option<f64>,
     /// Mean wind shear near the ground.
     #[arg(long, value_parser = ["log", "none"])]
     pub shear: Option<String>,
     /// Seed of every random draw.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = seed)]
     pub seed: Option<u64>,
     /// Time between replans in seconds (a whole number of the grid's steps).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
     pub replan_period: Option<f64>,
     /// Newton steps of a real-time replan.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = at_least_one)]
     pub replan_steps: Option<usize>,
     /// Wall-clock deadline of a replan in seconds (the run then depends on the machine's speed).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
     pub replan_deadline: Option<f64>,
     /// No replanning: the first plan with the regulator's feedback alone.
     #[arg(long, conflicts_with = "full_replan")]
@@ -223,6 +240,30 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub log_timing: bool,
     /// Threads for the solver's per-knot work; 0: one per core.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = thread_count)]
     pub threads: i64,
+}
+
+/// A whole number of at least 1 (an iteration or step count).
+fn at_least_one(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| "allowed a whole number >= 1".to_string())
+}
+
+/// A seed: a whole number from 0 to 2^64 - 1.
+fn seed(s: &str) -> Result<u64, String> {
+    s.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("allowed a whole number from 0 to {}", u64::MAX))
+}
+
+/// A thread count as written (its range, 0 to 256, is checked with the
+/// other parameters, so that a negative count names the range too).
+fn thread_count(s: &str) -> Result<i64, String> {
+    s.trim()
+        .parse::<i64>()
+        .map_err(|_| "allowed a whole number from 0 (one per core) to 256".to_string())
 }

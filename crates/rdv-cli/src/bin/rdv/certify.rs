@@ -35,7 +35,7 @@ pub fn run(a: CertifyArgs) -> Result<ExitCode, Error> {
             };
             let sol = solve_scenario(&f, &text, k, &overrides, caller, &mut |_| {})?;
             let o = &sol.outcome;
-            println!(
+            outln!(
                 "solved          {} in {} iterations, cost {:.9}",
                 o.status.name(),
                 o.iterations,
@@ -47,7 +47,7 @@ pub fn run(a: CertifyArgs) -> Result<ExitCode, Error> {
     let mut out = serde_json::Map::new();
     let (trajectory, report) = if a.polish {
         let (t, report) = polish(&problem, &trajectory, &PolishOptions::default());
-        print!("{}", polish_text(&report));
+        out!("{}", polish_text(&report));
         out.insert("polish".into(), json!(report));
         (t, Some(report))
     } else {
@@ -55,10 +55,10 @@ pub fn run(a: CertifyArgs) -> Result<ExitCode, Error> {
     };
     let options = CertifyOptions::default();
     let (cert, relaxed) = certify_trajectory(&problem, &trajectory, report.as_ref(), &options);
-    print!("{}", certificate_text(&cert));
+    out!("{}", certificate_text(&cert));
     out.insert("certificate".into(), json!(cert));
     if let Some(r) = &relaxed {
-        print!("{}", certificate_text(r));
+        out!("{}", certificate_text(r));
         out.insert("certificate_relaxed".into(), json!(r));
     }
     if let Some(o) = &json_out {

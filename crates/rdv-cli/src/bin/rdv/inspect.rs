@@ -58,38 +58,39 @@ pub fn run(a: InspectArgs) -> Result<ExitCode, Error> {
             }
         }
     };
-    print_log(&a, &log);
+    print_log(&a, &log)?;
     if let Some(out) = &a.scenario_out {
         write_atomic(out, log.scenario.as_bytes())?;
-        println!("scenario   written to {}", out.display());
+        outln!("scenario   written to {}", out.display());
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_log(a: &InspectArgs, log: &Inspected) {
+fn print_log(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
     let messages: usize = log.counts.values().sum();
-    println!(
+    outln!(
         "verdict    valid: {} written by rdv ({} on {}, {} attached)",
         log.kind,
         count(messages, "message"),
         count(log.counts.len(), "channel"),
         count(log.attachments.len(), "file")
     );
-    println!("file       {}", a.file.display());
-    print!("{}", log.text);
-    println!("channels");
+    outln!("file       {}", a.file.display());
+    out!("{}", log.text);
+    outln!("channels");
     for (topic, n) in &log.counts {
         let schema = log.schemas.get(topic).map(String::as_str).unwrap_or("-");
-        println!("  {topic:14} {schema:24} {}", count(*n, "message"));
+        outln!("  {topic:14} {schema:24} {}", count(*n, "message"));
     }
     for (name, len) in &log.attachments {
-        println!("attachment {name}: {}", count(*len, "byte"));
+        outln!("attachment {name}: {}", count(*len, "byte"));
     }
-    println!(
+    outln!(
         "summary    as stored (wall-clock times and threads are not: the same inputs give the same file)"
     );
-    println!(
+    outln!(
         "{}",
         serde_json::to_string_pretty(&log.summary).unwrap_or_default()
     );
+    Ok(())
 }

@@ -4,6 +4,27 @@
 //! without convergence (output still written; `certify`: feasible but not
 //! certified); 4 (`certify`) infeasible; 2 bad input; 1 internal error.
 
+/// Prints to standard output and returns the error (`?`) if it is closed
+/// or fails: a command never panics on its output.
+macro_rules! out {
+    ($($t:tt)*) => { rdv_cli::files::print_out(&format!($($t)*))? };
+}
+
+/// [`out!`] with a newline.
+macro_rules! outln {
+    ($($t:tt)*) => { rdv_cli::files::print_out(&(format!($($t)*) + "\n"))? };
+}
+
+/// Prints to standard error, ignoring failures.
+macro_rules! err {
+    ($($t:tt)*) => { rdv_cli::files::print_err(&format!($($t)*)) };
+}
+
+/// [`err!`] with a newline.
+macro_rules! errln {
+    ($($t:tt)*) => { rdv_cli::files::print_err(&(format!($($t)*) + "\n")) };
+}
+
 mod args;
 mod certify;
 mod inspect;
@@ -66,15 +87,17 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            eprintln!("rdv: error: {}", usage_message(&e));
+            errln!("rdv: error: {}", usage_message(&e));
             return ExitCode::from(2);
         }
     };
     match run(cli) {
         Ok(code) => code,
+        // a closed pipe ends the command quietly, as SIGPIPE would
+        Err(Error::ClosedOutput) => ExitCode::from(141),
         Err(e) => {
-            eprintln!("rdv: error: {e}");
-            ExitCode::from(e.exit_code() as u8)
+            errln!("rdv: error: {e}");
+            ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(1))
         }
     }
 }

@@ -65,7 +65,7 @@ impl Sink {
     pub fn on(&mut self, r: &IterationRecord) {
         let text = match self.mode {
             Progress::Quiet => return,
-            Progress::Verbose => return eprintln!("{}", verbose_line(r)),
+            Progress::Verbose => return errln!("{}", verbose_line(r)),
             Progress::Shown | Progress::LiveOnly => self.plain_line(r),
         };
         match &self.bar {
@@ -75,9 +75,9 @@ impl Sink {
             }
             None if self.mode == Progress::Shown => {
                 if std::mem::take(&mut self.legend_due) {
-                    eprintln!("{LEGEND}");
+                    errln!("{LEGEND}");
                 }
-                eprintln!("{text}");
+                errln!("{text}");
             }
             None => {}
         }

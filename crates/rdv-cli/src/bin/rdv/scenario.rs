@@ -10,7 +10,7 @@ use std::process::ExitCode;
 pub fn print(a: ScenarioArgs) -> Result<ExitCode, Error> {
     let text = builtin_text(&a.name)?;
     let name = a.as_name.unwrap_or_else(|| format!("{}-copy", a.name));
-    print!("{}", renamed(text, &name)?);
+    out!("{}", renamed(text, &name)?);
     Ok(ExitCode::SUCCESS)
 }
 
@@ -18,6 +18,6 @@ pub fn print(a: ScenarioArgs) -> Result<ExitCode, Error> {
 pub fn check(a: CheckArgs) -> Result<ExitCode, Error> {
     let (f, _) = ScenarioFile::load(&a.file)?;
     f.to_core()?;
-    println!("{}: valid scenario '{}'", a.file.display(), f.name);
+    outln!("{}: valid scenario '{}'", a.file.display(), f.name);
     Ok(ExitCode::SUCCESS)
 }

@@ -70,9 +70,9 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         out.display()
     );
     if summary_out.as_ref().is_some_and(Output::is_stdout) {
-        eprint!("{report}");
+        err!("{report}");
     } else {
-        print!("{report}");
+        out!("{report}");
     }
     Ok(crate::finished(summary.outcome != "missed"))
 }

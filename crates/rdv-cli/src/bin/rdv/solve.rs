@@ -75,9 +75,9 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     );
     // the summary JSON on standard output keeps it parseable: the report goes to stderr
     if summary_out.as_ref().is_some_and(Output::is_stdout) {
-        eprint!("{report}");
+        err!("{report}");
     } else {
-        print!("{report}");
+        out!("{report}");
     }
     Ok(crate::finished(converged(&sol.outcome.status)))
 }

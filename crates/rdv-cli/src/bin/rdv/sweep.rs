@@ -50,11 +50,11 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Error> {
         other => other,
     };
     let mut csv = vec![SweepRow::CSV_HEADER.to_string()];
-    println!("{}", SweepRow::table_header());
+    outln!("{}", SweepRow::table_header());
     let mut all_converged = true;
     for k in a.kaggr {
         if progress == Progress::Verbose {
-            eprintln!("k_aggr = {k}");
+            errln!("k_aggr = {k}");
         }
         let mut sink = progress.sink(&settings, &format!("k_aggr = {k}: "));
         let sol = solve_scenario(&file, &text, k, &overrides, caller, &mut |r| sink.on(r));
@@ -66,7 +66,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Error> {
         }
         let row = SweepRow::of(&sol);
         csv.push(row.csv());
-        println!("{}", row.table_row());
+        outln!("{}", row.table_row());
     }
     if let Some(p) = &a.csv {
         write_atomic(p, (csv.join("\n") + "\n").as_bytes())?;
