@@ -97,39 +97,151 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, Error> {
     read_limited(path, log_limit(), "log")
 }
 
-/// Fails early, before any solve, if `path` cannot be written.
+/// The file an output path names: a symlink's target (so the link
+/// survives and its target is what is checked and replaced), else the
+/// path itself.
+fn output_target(path: &Path) -> Result<PathBuf, Error> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).map_err(|e| {
+            io_error(
+                path,
+                format!("a symlink whose target cannot be resolved: {e}"),
+            )
+        }),
+        _ => Ok(path.to_path_buf()),
+    }
+}
+
+/// [`output_target`], refused if it exists and is not a regular file.
+fn regular_target(path: &Path) -> Result<PathBuf, Error> {
+    let target = output_target(path)?;
+    if let Ok(meta) = std::fs::metadata(&target) {
+        if !meta.is_file() {
+            let message = format!(
+                "not a regular file (a {}): rdv writes its outputs only as regular files",
+                kind_of(&meta)
+            );
+            return Err(io_error(path, message));
+        }
+    }
+    Ok(target)
+}
+
+/// Fails early, before any solve, if `path` cannot be written: its
+/// directory must exist and be writable, and an existing target (a
+/// symlink's, see [`output_target`]) must be a regular file, never a
+/// device, FIFO or directory.
 pub fn check_writable(path: &Path) -> Result<(), Error> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let target = regular_target(path)?;
+    let dir = directory_of(&target);
     if !dir.is_dir() {
         let message = format!("directory {} does not exist", dir.display());
         return Err(io_error(path, message));
     }
-    let probe = dir.join(format!(".rdv-write-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| io_error(path, format!("cannot write here: {e}")))?;
+    let (probe, file) = create_unique(&dir, ".rdv-write-probe")
+        .map_err(|e| io_error(path, format!("cannot write here: {e}")))?;
+    drop(file);
     let _ = std::fs::remove_file(&probe);
-    if path.is_dir() {
-        return Err(io_error(path, "is a directory"));
+    Ok(())
+}
+
+/// The directory a file path is in (`.` for a bare name).
+fn directory_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// A new file in `dir` named `PREFIX.PID-N.tmp`, created exclusively (an
+/// existing name, another run's, is never opened: the next `N` is tried).
+fn create_unique(dir: &Path, prefix: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    loop {
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let name = format!("{prefix}.{}-{nanos:x}-{n}.tmp", std::process::id());
+        let tmp = dir.join(name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < u64::MAX => continue,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a uniquely named temporary file
+/// beside its target (created exclusively, so concurrent runs never share
+/// one), written and synced, then renamed over the target; any failure
+/// removes the temporary and leaves the target as it was. A symlink's
+/// target is written and the link kept; a target that is not a regular
+/// file is refused.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    use std::io::Write;
+    let target = regular_target(path)?;
+    let name = target
+        .file_name()
+        .ok_or_else(|| Error::Usage(format!("{}: not a file path", path.display())))?;
+    let prefix = format!(".{}", name.to_string_lossy());
+    let (tmp, mut file) =
+        create_unique(&directory_of(&target), &prefix).map_err(|e| io_error(path, e))?;
+    let written = file
+        .write_all(bytes)
+        .and_then(|()| file.sync_all())
+        .and_then(|()| {
+            drop(file);
+            std::fs::rename(&tmp, &target)
+        });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_error(path, e));
     }
     Ok(())
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then a
-/// rename, so a failure leaves nothing half-written.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::Usage(format!("{}: not a file path", path.display())))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(".tmp");
-    let tmp = path.with_file_name(tmp_name);
-    std::fs::write(&tmp, bytes).map_err(|e| io_error(path, e))?;
-    if let Err(e) = std::fs::rename(&tmp, path) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_error(path, e));
+/// Whether `a` and `b` are the same file: by device and inode when both
+/// exist (hard links, `./x` and `x`), else by their resolved paths.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    let resolved = |p: &Path| -> Option<PathBuf> {
+        let target = output_target(p).ok()?;
+        let dir = std::fs::canonicalize(directory_of(&target)).ok()?;
+        Some(dir.join(target.file_name()?))
+    };
+    match (resolved(a), resolved(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// Checks, before any work, that no output is an input and no two outputs
+/// are one file (`(what, path)` pairs name them in the error: `--out`,
+/// `--scenario`, ...).
+pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<(), Error> {
+    for (i, (what, out)) in outputs.iter().enumerate() {
+        let clash = inputs
+            .iter()
+            .chain(outputs.get(..i).unwrap_or(&[]).iter())
+            .find(|(_, other)| same_file(out, other));
+        if let Some((other, _)) = clash {
+            return Err(Error::Usage(format!(
+                "{what} {} is the same file as {other}: refused, it would be overwritten",
+                out.display()
+            )));
+        }
     }
     Ok(())
 }
@@ -158,6 +270,14 @@ impl Output {
         match self {
             Output::Stdout => Ok(()),
             Output::File(p) => check_writable(p),
+        }
+    }
+
+    /// The file, unless this is standard output.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            Output::Stdout => None,
+            Output::File(p) => Some(p),
         }
     }
 

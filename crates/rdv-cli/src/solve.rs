@@ -236,12 +236,45 @@ impl Solution {
     }
 }
 
-/// The default log name of scenario `name` at `k_aggr`: `<name>_k<kaggr>.mcap`.
+/// The default log name of scenario `name` at `k_aggr`:
+/// `<name>_k<kaggr>.mcap`, the name made safe for a file name.
 pub fn default_file_name(name: &str, k_aggr: f64) -> String {
-    format!("{name}_k{}.mcap", format_k(k_aggr))
+    format!("{}_k{}.mcap", file_name_part(name), format_k(k_aggr))
 }
 
-/// `k_aggr` for file names: `0.5` -> `0.50`.
+/// `name` as part of a file name in the working directory: every character
+/// outside `[A-Za-z0-9_.-]` (a `/` above all) becomes `_`, and a leading
+/// dot is prefixed with `_`, so a scenario named `../x` or `/etc/x` writes
+/// nowhere but here.
+pub fn file_name_part(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if safe.is_empty() || safe.starts_with('.') {
+        format!("_{safe}")
+    } else {
+        safe
+    }
+}
+
+/// `k_aggr` for file names, distinct for distinct values: two decimals
+/// where they are exact (`0.5` -> `0.50`, `-0` -> `0.00`), otherwise the
+/// shortest form that reads back as the value (`0.125`, `1e-320`).
 pub fn format_k(k: f64) -> String {
-    format!("{k:.2}")
+    let k = k + 0.0; // -0 is 0
+    let two = format!("{k:.2}");
+    if two.parse::<f64>() == Ok(k) {
+        two
+    } else if k.abs() >= 1e-4 {
+        format!("{k}")
+    } else {
+        format!("{k:e}")
+    }
 }

@@ -23,6 +23,18 @@ pub fn run(a: CertifyArgs) -> Result<ExitCode, Error> {
     if let Some(o) = &json_out {
         o.check()?;
     }
+    let inputs: Vec<(&str, &std::path::Path)> = a
+        .file
+        .iter()
+        .map(|p| ("the log", p.as_path()))
+        .chain(a.scenario.iter().map(|p| ("--scenario", p.as_path())))
+        .collect();
+    let outputs: Vec<(&str, &std::path::Path)> = json_out
+        .iter()
+        .filter_map(Output::path)
+        .map(|p| ("--json", p))
+        .collect();
+    rdv_cli::files::check_distinct(&inputs, &outputs)?;
     let (problem, trajectory) = match &a.file {
         Some(path) => logged_trajectory(path, &read_mcap(path)?)?,
         None => {

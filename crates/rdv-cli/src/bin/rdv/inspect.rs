@@ -4,7 +4,7 @@
 
 use crate::args::InspectArgs;
 use rdv_cli::error::Error;
-use rdv_cli::files::{check_writable, write_atomic};
+use rdv_cli::files::{check_distinct, check_writable, write_atomic};
 use rdv_cli::log::read_mcap;
 use rdv_cli::log::sim::SIMULATION_ATTACHMENT;
 use rdv_cli::log::sim_read::{log_kind, read_sim_mcap, LogKind};
@@ -28,6 +28,7 @@ struct Inspected {
 pub fn run(a: InspectArgs) -> Result<ExitCode, Error> {
     if let Some(out) = &a.scenario_out {
         check_writable(out)?;
+        check_distinct(&[("the log", &a.file)], &[("--scenario-out", out)])?;
     }
     let log = match log_kind(&a.file)? {
         LogKind::Solve => {

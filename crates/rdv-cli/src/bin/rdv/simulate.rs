@@ -2,7 +2,7 @@
 
 use crate::args::SimulateArgs;
 use rdv_cli::error::Error;
-use rdv_cli::files::{check_writable, Output};
+use rdv_cli::files::{check_distinct, check_writable, Output};
 use rdv_cli::log::sim::write_sim_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller};
 use rdv_cli::scenario_file::ScenarioFile;
@@ -23,7 +23,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     let out = match a.out {
         Some(out) => out,
         None => {
-            let name = format!("{}_k{}_sim.mcap", file.name, rdv_cli::solve::format_k(k));
+            let name = format!(
+                "{}_k{}_sim.mcap",
+                rdv_cli::solve::file_name_part(&file.name),
+                rdv_cli::solve::format_k(k)
+            );
             // a default name never replaces another scenario's log
             rdv_cli::log::guard::check_replaceable(Path::new(&name), &text)?;
             PathBuf::from(name)
@@ -34,6 +38,19 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     if let Some(o) = &summary_out {
         o.check()?;
     }
+    let inputs: Vec<(&str, &Path)> = a
+        .scenario
+        .iter()
+        .map(|p| ("--scenario", p.as_path()))
+        .collect();
+    let mut outputs = vec![("--out", out.as_path())];
+    outputs.extend(
+        summary_out
+            .iter()
+            .filter_map(Output::path)
+            .map(|p| ("--summary-json", p)),
+    );
+    check_distinct(&inputs, &outputs)?;
     let overrides = SimOverrides {
         turbulence: a.turbulence.as_deref().and_then(Level::from_name),
         w20: a.w20,

@@ -3,7 +3,7 @@
 use crate::args::SolveArgs;
 use crate::progress::Progress;
 use rdv_cli::error::Error;
-use rdv_cli::files::{check_writable, Output};
+use rdv_cli::files::{check_distinct, check_writable, Output};
 use rdv_cli::log::guard::check_replaceable;
 use rdv_cli::log::write_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
@@ -11,7 +11,7 @@ use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::solve::{default_file_name, solve_scenario, Solution};
 use rdv_cli::summary::{converged, Summary, Timing};
 use rdv_cli::text::{offline_text, summary_text, Detail};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Runs `rdv solve`: every input and output checked before the solve.
@@ -34,6 +34,19 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     if let Some(o) = &summary_out {
         o.check()?;
     }
+    let inputs: Vec<(&str, &Path)> = a
+        .scenario
+        .iter()
+        .map(|p| ("--scenario", p.as_path()))
+        .collect();
+    let mut outputs = vec![("--out", out.as_path())];
+    outputs.extend(
+        summary_out
+            .iter()
+            .filter_map(Output::path)
+            .map(|p| ("--summary-json", p)),
+    );
+    check_distinct(&inputs, &outputs)?;
     let overrides = Overrides {
         dt: a.dt,
         max_iterations: a.max_iter,

@@ -3,7 +3,7 @@
 use crate::args::SweepArgs;
 use crate::progress::Progress;
 use rdv_cli::error::Error;
-use rdv_cli::files::{check_writable, write_atomic};
+use rdv_cli::files::{check_distinct, check_writable, write_atomic};
 use rdv_cli::log::guard::check_replaceable;
 use rdv_cli::log::write_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
@@ -11,6 +11,7 @@ use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::solve::{default_file_name, solve_scenario};
 use rdv_cli::summary::converged;
 use rdv_cli::sweep::SweepRow;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Runs `rdv sweep`: a table row per `k_aggr`, a log per run with
@@ -32,12 +33,34 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Error> {
     if let Some(p) = &a.csv {
         check_writable(p)?;
     }
-    // default names never replace another scenario's logs: checked before the first solve
-    if let Some(d) = &a.out_dir {
-        for k in &a.kaggr {
-            check_replaceable(&d.join(default_file_name(&file.name, *k)), &text)?;
+    // one log per value, and default names never replace another
+    // scenario's logs: all checked before the first solve
+    let logs: Vec<PathBuf> = match &a.out_dir {
+        Some(d) => a
+            .kaggr
+            .iter()
+            .map(|k| d.join(default_file_name(&file.name, *k)))
+            .collect(),
+        None => Vec::new(),
+    };
+    for (i, log) in logs.iter().enumerate() {
+        if logs.get(..i).unwrap_or(&[]).contains(log) {
+            return Err(Error::Usage(format!(
+                "--kaggr lists k_aggr = {} twice (or two values with one log name, {})",
+                a.kaggr.get(i).copied().unwrap_or(f64::NAN),
+                log.display()
+            )));
         }
+        check_replaceable(log, &text)?;
     }
+    let inputs: Vec<(&str, &Path)> = a
+        .scenario
+        .iter()
+        .map(|p| ("--scenario", p.as_path()))
+        .collect();
+    let mut outputs: Vec<(&str, &Path)> = a.csv.iter().map(|p| ("--csv", p.as_path())).collect();
+    outputs.extend(logs.iter().map(|p| ("a log of --out-dir", p.as_path())));
+    check_distinct(&inputs, &outputs)?;
     let overrides = Overrides {
         dt: a.dt,
         threads: Some(threads),
