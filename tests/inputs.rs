@@ -168,3 +168,33 @@ fn a_full_output_device_is_one_message_and_exit_1() {
         );
     }
 }
+
+#[test]
+fn a_logs_out_of_range_value_is_named_as_the_logs() {
+    use rdv_cli::overrides::{Caller, Overrides};
+    let dir = tempfile::tempdir().unwrap();
+    let (file, text) = rdv_cli::scenario_file::ScenarioFile::load_or_default(None).unwrap();
+    let overrides = Overrides {
+        max_iterations: Some(1),
+        ..Overrides::default()
+    };
+    let mut sol = rdv_cli::solve::solve_scenario(
+        &file,
+        &text,
+        0.5,
+        &overrides,
+        Caller::CommandLine,
+        &mut |_| {},
+    )
+    .unwrap();
+    // a log whose metadata says k_aggr = 2 (edited, or from another tool)
+    sol.k_aggr = 2.0;
+    let log = dir.path().join("edited.mcap");
+    rdv_cli::log::write_mcap(&sol, &log).unwrap();
+    let (code, err) = run(dir.path(), &["certify", "edited.mcap"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert_eq!(
+        err.trim_end(),
+        "rdv: error: the log's metadata has kaggr = 2, allowed 0 <= k_aggr <= 1"
+    );
+}
