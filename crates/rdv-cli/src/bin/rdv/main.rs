@@ -28,6 +28,7 @@ macro_rules! errln {
 mod args;
 mod certify;
 mod inspect;
+mod outputs;
 mod progress;
 mod scenario;
 mod simulate;

@@ -1,8 +1,9 @@
 //! `rdv simulate`: fly the plan with the onboard loop in disturbances.
 
 use crate::args::SimulateArgs;
+use crate::outputs::RunOutputs;
 use rdv_cli::error::Error;
-use rdv_cli::files::{check_distinct, check_writable, Output};
+use rdv_cli::files::Output;
 use rdv_cli::log::sim::write_sim_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller};
 use rdv_cli::scenario_file::ScenarioFile;
@@ -11,7 +12,6 @@ use rdv_cli::sim::summary::SimSummary;
 use rdv_cli::sim::{simulate, SimOverrides};
 use rdv_cli::summary::Timing;
 use rdv_cli::text::simulation_text;
-use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Runs `rdv simulate`: exit 0 landed or aborted (safe), 3 missed.
@@ -20,37 +20,19 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
     let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
-    let out = match a.out {
-        Some(out) => out,
-        None => {
-            let name = format!(
-                "{}_k{}_sim.mcap",
-                rdv_cli::solve::file_name_part(&file.name),
-                rdv_cli::solve::format_k(k)
-            );
-            // a default name never replaces another scenario's log
-            rdv_cli::log::guard::check_replaceable(Path::new(&name), &text)?;
-            PathBuf::from(name)
-        }
-    };
-    check_writable(&out)?;
-    let summary_out = a.summary_json.as_deref().map(Output::parse);
-    if let Some(o) = &summary_out {
-        o.check()?;
-    }
-    let inputs: Vec<(&str, &Path)> = a
-        .scenario
-        .iter()
-        .map(|p| ("--scenario", p.as_path()))
-        .collect();
-    let mut outputs = vec![("--out", out.as_path())];
-    outputs.extend(
-        summary_out
-            .iter()
-            .filter_map(Output::path)
-            .map(|p| ("--summary-json", p)),
+    let default_name = format!(
+        "{}_k{}_sim.mcap",
+        rdv_cli::solve::file_name_part(&file.name),
+        rdv_cli::solve::format_k(k)
     );
-    check_distinct(&inputs, &outputs)?;
+    let outputs = RunOutputs::check(
+        a.out,
+        default_name,
+        a.scenario.as_deref(),
+        &text,
+        a.summary_json.as_deref(),
+    )?;
+    let (out, summary_out) = (outputs.log, outputs.summary);
     let overrides = SimOverrides {
         turbulence: a.turbulence.as_deref().and_then(Level::from_name),
         w20: a.w20,

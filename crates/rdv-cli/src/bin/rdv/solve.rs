@@ -1,17 +1,16 @@
 //! `rdv solve`: solve a scenario at one `k_aggr`, log it, print its summary.
 
 use crate::args::SolveArgs;
+use crate::outputs::RunOutputs;
 use crate::progress::Progress;
 use rdv_cli::error::Error;
-use rdv_cli::files::{check_distinct, check_writable, Output};
-use rdv_cli::log::guard::check_replaceable;
+use rdv_cli::files::Output;
 use rdv_cli::log::write_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::solve::{default_file_name, solve_scenario, Solution};
 use rdv_cli::summary::{converged, Summary, Timing};
 use rdv_cli::text::{offline_text, summary_text, Detail};
-use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Runs `rdv solve`: every input and output checked before the solve.
@@ -20,33 +19,14 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
     let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
-    let out = match a.out {
-        Some(out) => out,
-        None => {
-            // a default name never replaces another scenario's log
-            let out = PathBuf::from(default_file_name(&file.name, k));
-            check_replaceable(&out, &text)?;
-            out
-        }
-    };
-    check_writable(&out)?;
-    let summary_out = a.summary_json.as_deref().map(Output::parse);
-    if let Some(o) = &summary_out {
-        o.check()?;
-    }
-    let inputs: Vec<(&str, &Path)> = a
-        .scenario
-        .iter()
-        .map(|p| ("--scenario", p.as_path()))
-        .collect();
-    let mut outputs = vec![("--out", out.as_path())];
-    outputs.extend(
-        summary_out
-            .iter()
-            .filter_map(Output::path)
-            .map(|p| ("--summary-json", p)),
-    );
-    check_distinct(&inputs, &outputs)?;
+    let outputs = RunOutputs::check(
+        a.out,
+        default_file_name(&file.name, k),
+        a.scenario.as_deref(),
+        &text,
+        a.summary_json.as_deref(),
+    )?;
+    let (out, summary_out) = (outputs.log, outputs.summary);
     let overrides = Overrides {
         dt: a.dt,
         max_iterations: a.max_iter,
