@@ -128,9 +128,9 @@ fn regular_target(path: &Path) -> Result<PathBuf, Error> {
 }
 
 /// Fails early, before any solve, if `path` cannot be written: its
-/// directory must exist and be writable, and an existing target (a
-/// symlink's, see [`output_target`]) must be a regular file, never a
-/// device, FIFO or directory.
+/// directory must exist and be writable, and an existing target (for a
+/// symlink, the file it points to) must be a regular file, never a device,
+/// FIFO or directory.
 pub fn check_writable(path: &Path) -> Result<(), Error> {
     let target = regular_target(path)?;
     let dir = directory_of(&target);
