@@ -7,23 +7,16 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use assert_cmd::Command;
 use std::path::Path;
 use std::time::Duration;
 
 /// Runs rdv in `dir` with `args`, killed after 30 s: (exit code, stderr).
 fn run(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::cargo_bin("rdv")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .timeout(Duration::from_secs(30))
-        .output()
-        .unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let (code, _, err) = common::run_for(dir, args, Duration::from_secs(30));
+    (code, err)
 }
 
 /// Every command that reads a file, with `path` as that file.
@@ -197,4 +190,136 @@ fn a_logs_out_of_range_value_is_named_as_the_logs() {
         err.trim_end(),
         "rdv: error: the log's metadata has kaggr = 2, allowed 0 <= k_aggr <= 1"
     );
+}
+
+#[test]
+fn a_uav_that_cannot_glide_is_named_before_any_solve() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = rdv_cli::scenario_file::builtin_text("straight").unwrap();
+    let heavy = text.replace("mass_kg = 1.56", "mass_kg = 1e300");
+    assert_ne!(heavy, text);
+    std::fs::write(dir.path().join("heavy.toml"), heavy).unwrap();
+    for args in [
+        &["check", "heavy.toml"][..],
+        &["solve", "--quiet", "--scenario", "heavy.toml"],
+    ] {
+        let (code, err) = run(dir.path(), args);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains("invalid gamma_1 = "), "{err}");
+        assert!(err.contains("the steepest glide"), "{err}");
+        assert!(err.contains("uav.mass_kg"), "{err}");
+        assert!(!err.contains("NaN"), "{err}");
+    }
+}
+
+#[test]
+fn a_scenario_can_come_from_standard_input_within_its_cap() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = rdv_cli::scenario_file::builtin_text("turn90").unwrap();
+    let rdv = || Command::cargo_bin("rdv").unwrap();
+    let out = rdv()
+        .args(["check", "-"])
+        .write_stdin(text)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(said.trim_end(), "standard input: valid scenario 'turn90'");
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["solve", "--quiet", "--max-iter", "1", "--scenario", "-"])
+        .write_stdin(text)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(common::files_in(dir.path()), ["turn90_k0.50.mcap"]);
+    let out = rdv()
+        .args(["check", "-"])
+        .write_stdin(vec![b'#'; (1 << 20) + 1])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("standard input: over the 1048576-byte limit of a scenario file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_log_limit_is_a_flag_that_names_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = run(
+        dir.path(),
+        &["solve", "--quiet", "--dt", "1", "--out", "a.mcap"],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let size = std::fs::metadata(dir.path().join("a.mcap")).unwrap().len();
+    for reader in ["inspect", "certify"] {
+        let (code, err) = run(dir.path(), &[reader, "--max-log-bytes", "1000", "a.mcap"]);
+        assert_eq!(code, Some(2), "{err}");
+        let says =
+            format!("{size} bytes, over the 1000-byte limit of a log (--max-log-bytes raises it)");
+        assert!(err.contains(&says), "{err}");
+        let (code, err) = run(dir.path(), &[reader, "--max-log-bytes", "0", "a.mcap"]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            err.contains("allowed a whole number of bytes from 1 to"),
+            "{err}"
+        );
+    }
+    let enough = size.to_string();
+    let (code, err) = run(
+        dir.path(),
+        &["inspect", "--max-log-bytes", &enough, "a.mcap"],
+    );
+    assert_eq!(code, Some(0), "{err}");
+}
+
+#[test]
+fn max_time_bounds_the_polish_and_the_certificate_too() {
+    // turn90 does not converge in 1 s; its polish once ran 34 s past that
+    let dir = tempfile::tempdir().unwrap();
+    let start = std::time::Instant::now();
+    let out = Command::cargo_bin("rdv")
+        .unwrap()
+        .current_dir(dir.path())
+        .args([
+            "solve",
+            "--quiet",
+            "--polish",
+            "--max-time",
+            "1",
+            "--out",
+            "t.mcap",
+        ])
+        .args([
+            "--scenario",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/turn90.toml"),
+        ])
+        .output()
+        .unwrap();
+    let elapsed = start.elapsed().as_secs_f64();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(3), "{said}");
+    let polish = said
+        .lines()
+        .find(|l| l.starts_with("polish "))
+        .unwrap_or_default();
+    assert!(
+        polish.contains("not made: the --max-time budget was spent")
+            || polish.contains("its time budget ran out"),
+        "{said}"
+    );
+    assert!(
+        said.contains("certificate     not made: the --max-time budget was spent"),
+        "{said}"
+    );
+    // a wide margin: the log's writing comes after the budget
+    assert!(elapsed < 15.0, "{elapsed} s");
 }

@@ -5,21 +5,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use assert_cmd::Command;
+mod common;
 
-fn rdv() -> Command {
-    Command::cargo_bin("rdv").unwrap()
-}
-
-/// Runs rdv in `dir` with `args`: (exit code, stdout, stderr).
-fn run(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
-    let out = rdv().current_dir(dir).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::run;
 
 #[test]
 fn the_summary_says_what_was_solved_when_they_meet_and_what_limited_it() {

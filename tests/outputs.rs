@@ -9,24 +9,8 @@
 
 mod common;
 
-use assert_cmd::Command;
-use common::files_in as names;
+use common::{files_in as names, run};
 use std::path::Path;
-
-/// Runs rdv in `dir` with `args`: (exit code, stdout, stderr).
-fn run(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::cargo_bin("rdv")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn a_device_or_directory_is_never_replaced_by_an_output() {
@@ -187,4 +171,95 @@ fn a_failed_write_leaves_the_old_file_and_no_temporary() {
     );
     assert_eq!(std::fs::read(dir.path().join("a.mcap")).unwrap(), b"old");
     assert_eq!(names(dir.path()), ["a.mcap"]);
+}
+
+/// `rdv ARGS` started in `dir`, each output held `delay_ms` between its
+/// write and its rename (the test hook `RDV_TEST_WRITE_DELAY_MS`).
+fn spawn_slow(dir: &Path, args: &[&str], delay_ms: u64) -> std::process::Child {
+    std::process::Command::new(assert_cmd::cargo::cargo_bin("rdv"))
+        .current_dir(dir)
+        .args(args)
+        .env("RDV_TEST_WRITE_DELAY_MS", delay_ms.to_string())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn concurrent_writers_to_one_output_leave_one_whole_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs: Vec<_> = ["0.3", "0.7"]
+        .iter()
+        .map(|k| {
+            let args = [
+                "solve",
+                "--kaggr",
+                k,
+                "--dt",
+                "1",
+                "--quiet",
+                "--out",
+                "same.mcap",
+            ];
+            spawn_slow(dir.path(), &args, 1500)
+        })
+        .collect();
+    // both hold a temporary at once (1.5 s each, started together)
+    for r in runs {
+        let out = r.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_eq!(names(dir.path()), ["same.mcap"]);
+    let (code, out, err) = run(dir.path(), &["inspect", "--verify", "same.mcap"]);
+    assert_eq!(code, 0, "the last rename is one whole log: {err}");
+    assert!(out.contains("valid: a solve's log"), "{out}");
+}
+
+#[test]
+fn a_signal_during_a_write_leaves_no_temporary_and_no_output() {
+    for (signal, code) in [("TERM", 143), ("INT", 130)] {
+        let dir = tempfile::tempdir().unwrap();
+        let args = ["solve", "--dt", "1", "--quiet", "--out", "x.mcap"];
+        let child = spawn_slow(dir.path(), &args, 30_000);
+        let start = std::time::Instant::now();
+        while !names(dir.path()).iter().any(|n| n.ends_with(".tmp")) {
+            assert!(start.elapsed().as_secs() < 60, "no temporary appeared");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let killed = std::process::Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "SIG{signal}: {err}");
+        assert!(err.contains("rdv: stopped by signal"), "{err}");
+        assert!(
+            names(dir.path()).is_empty(),
+            "SIG{signal}: {:?}",
+            names(dir.path())
+        );
+    }
+}
+
+#[test]
+fn sweep_refuses_an_unwritable_log_directory_before_the_first_solve() {
+    // /sys refuses new files even to root (a chmod'ed directory would not)
+    let dir = tempfile::tempdir().unwrap();
+    let sys = Path::new("/sys");
+    if !sys.is_dir() || std::fs::File::create(sys.join("rdv-probe")).is_ok() {
+        eprintln!("skipped: /sys accepts new files here");
+        return;
+    }
+    let (code, out, err) = run(dir.path(), &["sweep", "--out-dir", "/sys", "--kaggr", "0,1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("/sys/straight_k0.00.mcap"), "{err}");
+    // no solve ran: no table row, not even its header
+    assert!(out.is_empty(), "{out}");
 }

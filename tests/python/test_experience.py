@@ -1,7 +1,7 @@
 """The analyst's experience (issue 28): a log read back keeps its scenario,
 plots draw a custom scenario's own bounds (and refuse to guess), plotting
 leaves matplotlib's backend alone, a summary prints in words as the CLI's
-does."""
+does; a damaged log is refused naming its defect (issue 23)."""
 
 import os
 import pathlib
@@ -95,3 +95,16 @@ def test_a_summary_prints_in_words_as_the_cli_does(custom_log):
     assert " on 1 thread)" in str(s).splitlines()[0]
     assert repr(sol).startswith("Solution(kaggr=0.5, status='converged'")
     assert np.isfinite(s["cost"])
+
+
+def test_a_damaged_log_is_refused_with_its_defect(custom_log, tmp_path):
+    data = bytearray(custom_log.read_bytes())
+    data[len(data) // 3] ^= 0x10
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="not a valid rdv MCAP log: "):
+        rdv.read_mcap(damaged)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(custom_log.read_bytes()[:1000])
+    with pytest.raises(ValueError, match="not a valid rdv MCAP log"):
+        rdv.read_mcap(cut)

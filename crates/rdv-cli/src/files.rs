@@ -3,6 +3,7 @@
 //! and the `FILE`-or-`-` outputs that may go to standard output.
 
 use crate::error::Error;
+use crate::temporary;
 use std::path::{Path, PathBuf};
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -16,17 +17,28 @@ fn io_error(path: &Path, e: impl std::fmt::Display) -> Error {
 pub const SCENARIO_LIMIT: u64 = 1 << 20;
 
 /// Most bytes a log may have by default (4 GiB; a straight solve's log has
-/// about 3 MB, a simulated flight's about 30 MB); the environment variable
-/// `RDV_MAX_LOG_BYTES` sets another limit.
+/// about 1 MB, a simulated flight's about 6 MB); `--max-log-bytes` or the
+/// environment variable `RDV_MAX_LOG_BYTES` sets another limit.
 pub const LOG_LIMIT: u64 = 4 << 30;
 
-/// The log limit in effect: `RDV_MAX_LOG_BYTES` if it is set to a whole
-/// number, else [`LOG_LIMIT`].
+/// The limit set by [`set_log_limit`] (0: none set).
+static LOG_LIMIT_SET: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Sets the log limit for this process (`--max-log-bytes`) \[bytes\].
+pub fn set_log_limit(bytes: u64) {
+    LOG_LIMIT_SET.store(bytes, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The log limit in effect: the one set by [`set_log_limit`], else
+/// `RDV_MAX_LOG_BYTES` if it is set to a whole number, else [`LOG_LIMIT`].
 pub fn log_limit() -> u64 {
-    std::env::var("RDV_MAX_LOG_BYTES")
-        .ok()
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or(LOG_LIMIT)
+    match LOG_LIMIT_SET.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => std::env::var("RDV_MAX_LOG_BYTES")
+            .ok()
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or(LOG_LIMIT),
+        set => set,
+    }
 }
 
 /// What a path that is not a regular file is.
@@ -64,10 +76,15 @@ fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> {
         );
         return Err(io_error(path, message));
     }
+    let raise = if what == "log" {
+        " (--max-log-bytes raises it)"
+    } else {
+        ""
+    };
     let over = |len: u64| {
         io_error(
             path,
-            format!("{len} bytes, over the {limit}-byte limit of a {what}"),
+            format!("{len} bytes, over the {limit}-byte limit of a {what}{raise}"),
         )
     };
     if meta.len() > limit {
@@ -85,11 +102,37 @@ fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> {
     Ok(bytes)
 }
 
+/// Whether an input path is `-`: standard input.
+pub fn is_stdin(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
 /// Reads a scenario file (UTF-8, at most [`SCENARIO_LIMIT`] bytes, a
-/// regular file).
+/// regular file), or standard input for `-` (within the same limit).
 pub fn read_text(path: &Path) -> Result<String, Error> {
-    let bytes = read_limited(path, SCENARIO_LIMIT, "scenario file")?;
+    let bytes = if is_stdin(path) {
+        read_stdin(SCENARIO_LIMIT, "scenario file")?
+    } else {
+        read_limited(path, SCENARIO_LIMIT, "scenario file")?
+    };
     String::from_utf8(bytes).map_err(|e| io_error(path, format!("not UTF-8 text: {e}")))
+}
+
+/// Reads standard input to its end, refused past `limit` bytes.
+fn read_stdin(limit: u64, what: &str) -> Result<Vec<u8>, Error> {
+    use std::io::Read;
+    let name = Path::new("standard input");
+    let mut bytes = Vec::new();
+    std::io::stdin()
+        .lock()
+        .take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(name, e))?;
+    if bytes.len() as u64 > limit {
+        let message = format!("over the {limit}-byte limit of a {what}");
+        return Err(io_error(name, message));
+    }
+    Ok(bytes)
 }
 
 /// Reads a log (at most [`log_limit`] bytes, a regular file).
@@ -138,10 +181,10 @@ pub fn check_writable(path: &Path) -> Result<(), Error> {
         let message = format!("directory {} does not exist", dir.display());
         return Err(io_error(path, message));
     }
-    let (probe, file) = create_unique(&dir, ".rdv-write-probe")
+    let (probe, file) = temporary::create(&dir, ".rdv-write-probe")
         .map_err(|e| io_error(path, format!("cannot write here: {e}")))?;
     drop(file);
-    let _ = std::fs::remove_file(&probe);
+    let _ = temporary::finish(&probe, None);
     Ok(())
 }
 
@@ -150,30 +193,6 @@ fn directory_of(path: &Path) -> PathBuf {
     match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
-    }
-}
-
-/// A new file in `dir` named `PREFIX.PID-N.tmp`, created exclusively (an
-/// existing name, another run's, is never opened: the next `N` is tried).
-fn create_unique(dir: &Path, prefix: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.subsec_nanos());
-    loop {
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let name = format!("{prefix}.{}-{nanos:x}-{n}.tmp", std::process::id());
-        let tmp = dir.join(name);
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-        {
-            Ok(f) => return Ok((tmp, f)),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < u64::MAX => continue,
-            Err(e) => return Err(e),
-        }
     }
 }
 
@@ -191,16 +210,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
         .ok_or_else(|| Error::Usage(format!("{}: not a file path", path.display())))?;
     let prefix = format!(".{}", name.to_string_lossy());
     let (tmp, mut file) =
-        create_unique(&directory_of(&target), &prefix).map_err(|e| io_error(path, e))?;
-    let written = file
-        .write_all(bytes)
-        .and_then(|()| file.sync_all())
-        .and_then(|()| {
-            drop(file);
-            std::fs::rename(&tmp, &target)
-        });
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
+        temporary::create(&directory_of(&target), &prefix).map_err(|e| io_error(path, e))?;
+    let written = file.write_all(bytes).and_then(|()| file.sync_all());
+    drop(file);
+    temporary::test_delay();
+    let done = written.and_then(|()| temporary::finish(&tmp, Some(&target)));
+    if let Err(e) = done {
+        let _ = temporary::finish(&tmp, None);
         return Err(io_error(path, e));
     }
     Ok(())

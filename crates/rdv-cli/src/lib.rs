@@ -5,12 +5,15 @@
 //! [`scenario_file`] and [`overrides`] -> [`solve`] (problem, solver,
 //! [`Solution`](solve::Solution)) -> [`record`] (per knot), [`summary`],
 //! [`sweep`], [`text`] -> [`log`] (write and read MCAP); [`files`] does
-//! every file's input and output, [`error`] names what went wrong. Offline,
-//! with the default feature `certify`: a solution's trajectory -> [`nlp`]
-//! (the hard-constrained problem) -> `polish` (SQP) and `certify` (KKT and
-//! inertia, with `inertia` the factorisation), `qp` the clarabel wrapper
-//! both use, and `offline` their place in a solution.
+//! every file's input and output (with [`temporary`] the files being
+//! written), [`error`] names what went wrong, [`args`] is the command
+//! line's grammar (clap). Offline, with the default feature `certify`: a
+//! solution's trajectory -> [`nlp`] (the hard-constrained problem) ->
+//! `polish` (SQP) and `certify` (KKT and inertia, with `inertia` the
+//! factorisation), `qp` the clarabel wrapper both use, and `offline` their
+//! place in a solution.
 
+pub mod args;
 #[cfg(feature = "certify")]
 pub mod certify;
 pub mod error;
@@ -32,6 +35,7 @@ pub mod sim;
 pub mod solve;
 pub mod summary;
 pub mod sweep;
+pub mod temporary;
 pub mod text;
 
 pub use error::Error;

@@ -10,8 +10,9 @@
 
 use crate::certify::{fit_multipliers, moved_bounds, MovedBound};
 use crate::nlp::{active_rows, max_abs, stationarity_terms, Nlp, Trajectory, Values};
-use crate::qp::solve_qp_full;
+use crate::qp::{solve_qp_full, QpError};
 use clarabel::algebra::CscMatrix;
+use clarabel::solver::SolverStatus;
 use clarabel::solver::SupportedConeT;
 use rdv_core::model::NXU;
 use rdv_core::problem::Problem;
@@ -145,6 +146,8 @@ pub fn polish(
     options: &PolishOptions,
 ) -> (Trajectory, PolishReport) {
     let clock = Instant::now();
+    // a budget past any run's length stands for none
+    let deadline = clock + std::time::Duration::from_secs_f64(options.max_time_s.clamp(0.0, 1e9));
     let stated = Nlp::new(problem);
     let relaxed = if options.relax_forced {
         stated.forced_relaxation(start, options.feasibility_tolerance)
@@ -172,9 +175,15 @@ pub fn polish(
             break;
         }
         let qp_clock = Instant::now();
-        let qp = build_qp(&nlp, &t, &values, &d, &y_eq, &y_in, options.hessian_floor);
-        let (p, z) = match solve_qp_full(&qp.p, &d.gradient, &qp.a, &qp.b, &qp.cones) {
+        let mut qp = build_qp(&nlp, &t, &values, &d, &y_eq, &y_in, options.hessian_floor);
+        qp.deadline = deadline;
+        let left = qp.time_left();
+        let (p, z) = match solve_qp_full(&qp.p, &d.gradient, &qp.a, &qp.b, &qp.cones, left) {
             Ok(s) => s,
+            Err(QpError::Unsolved(SolverStatus::MaxTime)) => {
+                status = PolishStatus::TimeLimit;
+                break;
+            }
             Err(why) => {
                 status = PolishStatus::QpFailed(why.to_string());
                 break;
@@ -298,7 +307,8 @@ fn merit_line_search(
     // constraints' curvature; correct it once by the QP with the
     // constraints re-linearised at the trial point (same matrices)
     let soc_b = soc_rhs(qp, d, p, &full.2, me);
-    if let Ok((q, _)) = solve_qp_full(&qp.p, &d.gradient, &qp.a, &soc_b, &qp.cones) {
+    let left = qp.time_left();
+    if let Ok((q, _)) = solve_qp_full(&qp.p, &d.gradient, &qp.a, &soc_b, &qp.cones, left) {
         let corrected = point(w.iter().zip(&q).map(|(a, s)| a + s).collect());
         if acceptable(&corrected.2, 1.0) {
             return (Some(corrected), 1.0, true);
@@ -376,6 +386,17 @@ struct Qp {
     a: CscMatrix<f64>,
     b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
+    /// When the polish's budget ends: every solve of this QP stops by then.
+    deadline: Instant,
+}
+
+impl Qp {
+    /// Seconds left of the budget \[s\].
+    fn time_left(&self) -> f64 {
+        self.deadline
+            .saturating_duration_since(Instant::now())
+            .as_secs_f64()
+    }
 }
 
 fn build_qp(
@@ -438,6 +459,8 @@ fn build_qp(
             SupportedConeT::ZeroConeT(me),
             SupportedConeT::NonnegativeConeT(mi),
         ],
+        // no budget until the caller sets one
+        deadline: Instant::now() + std::time::Duration::from_secs(1_000_000_000),
     }
 }
 

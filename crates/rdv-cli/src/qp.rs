@@ -37,19 +37,23 @@ pub fn solve_qp(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
 ) -> Result<Vec<f64>, QpError> {
-    solve_qp_full(p, q, a, b, cones).map(|(x, _)| x)
+    solve_qp_full(p, q, a, b, cones, f64::INFINITY).map(|(x, _)| x)
 }
 
-/// Solves a clarabel QP: primal solution and the constraint duals `z`.
+/// Solves a clarabel QP within `time_limit_s` seconds of wall-clock time
+/// (past it: [`QpError::Unsolved`] with `MaxTime`): primal solution and
+/// the constraint duals `z`.
 pub fn solve_qp_full(
     p: &CscMatrix<f64>,
     q: &[f64],
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
+    time_limit_s: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), QpError> {
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
+        .time_limit(time_limit_s.max(0.0))
         .max_iter(200)
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)

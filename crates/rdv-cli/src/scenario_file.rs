@@ -33,14 +33,32 @@ pub fn builtin_text(name: &str) -> Result<&'static str, Error> {
         })
 }
 
+/// Whether `c` may stand in a file name rdv makes: `[A-Za-z0-9_.-]`.
+fn file_name_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-')
+}
+
+/// `name` as part of a file name in the working directory: every character
+/// outside `[A-Za-z0-9_.-]` (a `/` above all) becomes `_`, and a leading
+/// dot is prefixed with `_`, so a scenario named `../x` or `/etc/x` writes
+/// nowhere but here.
+pub fn file_name_part(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| if file_name_char(c) { c } else { '_' })
+        .collect();
+    if safe.is_empty() || safe.starts_with('.') {
+        format!("_{safe}")
+    } else {
+        safe
+    }
+}
+
 /// Checks a scenario name for use in file names: 1 to 64 of
-/// `[A-Za-z0-9_.-]`, not starting with a dot.
+/// `[A-Za-z0-9_.-]`, not starting with a dot (a name that
+/// [`file_name_part`] keeps as it is).
 pub fn check_name(name: &str) -> Result<(), Error> {
-    let ok = (1..=64).contains(&name.len())
-        && !name.starts_with('.')
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'));
+    let ok = (1..=64).contains(&name.len()) && file_name_part(name) == name;
     if ok {
         Ok(())
     } else {
@@ -320,10 +338,16 @@ impl ScenarioFile {
         })
     }
 
-    /// Reads and parses a file; returns it with its text.
+    /// Reads and parses a file (`-`: standard input); returns it with its
+    /// text.
     pub fn load(path: &std::path::Path) -> Result<(Self, String), Error> {
         let text = crate::files::read_text(path)?;
-        Ok((Self::parse(&text, &path.display().to_string())?, text))
+        let origin = if crate::files::is_stdin(path) {
+            "standard input".to_string()
+        } else {
+            path.display().to_string()
+        };
+        Ok((Self::parse(&text, &origin)?, text))
     }
 
     /// The file at `path`, or without one the built-in straight-line

@@ -239,29 +239,11 @@ impl Solution {
 /// The default log name of scenario `name` at `k_aggr`:
 /// `<name>_k<kaggr>.mcap`, the name made safe for a file name.
 pub fn default_file_name(name: &str, k_aggr: f64) -> String {
-    format!("{}_k{}.mcap", file_name_part(name), format_k(k_aggr))
-}
-
-/// `name` as part of a file name in the working directory: every character
-/// outside `[A-Za-z0-9_.-]` (a `/` above all) becomes `_`, and a leading
-/// dot is prefixed with `_`, so a scenario named `../x` or `/etc/x` writes
-/// nowhere but here.
-pub fn file_name_part(name: &str) -> String {
-    let safe: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if safe.is_empty() || safe.starts_with('.') {
-        format!("_{safe}")
-    } else {
-        safe
-    }
+    format!(
+        "{}_k{}.mcap",
+        crate::scenario_file::file_name_part(name),
+        format_k(k_aggr)
+    )
 }
 
 /// `k_aggr` for file names, distinct for distinct values: two decimals

@@ -242,6 +242,7 @@ pub fn offline_text(_sol: &Solution) -> String {
 pub fn polish_text(p: &PolishReport) -> String {
     let status = match &p.status {
         PolishStatus::QpFailed(why) => format!("QP failed: {why}"),
+        PolishStatus::TimeLimit => "time_limit: stopped, its time budget ran out".to_string(),
         other => other.name().to_string(),
     };
     let tr = |v: Option<f64>| {

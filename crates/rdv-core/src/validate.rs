@@ -104,6 +104,16 @@ pub fn scenario(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
     positive("uav.air_density", u.air_density)?;
     positive("uav.gravity", u.gravity)?;
     limits(&sc.limits)?;
+    // the descent (model.md §7) needs a glide: a mass, wing and air for
+    // which the steepest glide at airspeed_max is an angle at all
+    let gamma_1 = crate::desired::glide_angle(u, sc.limits.airspeed_max);
+    check(
+        "gamma_1",
+        gamma_1,
+        gamma_1 < 0.0 && gamma_1 > -core::f64::consts::FRAC_PI_2,
+        "-pi/2 < gamma_1 < 0 rad: the steepest glide -D/L at limits.airspeed_max \
+         (model.md §7), from uav.mass, uav.wing_area, uav.air_density and the drag coefficients",
+    )?;
     finite("wind.north", sc.wind.north)?;
     finite("wind.east", sc.wind.east)?;
     finite("wind.down", sc.wind.down)?;
@@ -154,6 +164,13 @@ pub fn scenario(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
     all_positive("weights.p_reg", &w.p_reg)?;
     all_positive("weights.r", &w.r)?;
     all_positive("weights.r_reg", &w.r_reg)?;
+    let descent_time = sc.descent(k_aggr).rendezvous_time;
+    check(
+        "T_r,d",
+        descent_time,
+        descent_time > 0.0,
+        "a descent time > 0 s (model.md §7), from uav0.down, s_f, v0, v_f and gamma_1",
+    )?;
     let steps = libm::ceil(sc.horizon_time(k_aggr) / sc.dt - 1e-9);
     check(
         "horizon / dt",

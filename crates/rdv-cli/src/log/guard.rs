@@ -3,9 +3,10 @@
 //! another scenario that happens to share the name, nor a file that is
 //! not an rdv log ([`check_replaceable`]).
 
-use super::read::read_mcap;
-use super::sim_read::{log_kind, read_sim_mcap, LogKind};
+use super::container::Container;
+use super::open::LogKind;
 use crate::error::Error;
+use crate::files::read_bytes;
 use std::path::Path;
 
 /// Checks that writing a log of the scenario whose text is `scenario_text`
@@ -21,14 +22,17 @@ pub fn check_replaceable(path: &Path, scenario_text: &str) -> Result<(), Error> 
             path.display()
         )))
     };
-    let attached = match log_kind(path) {
-        Ok(LogKind::Solve) => read_mcap(path).map(|l| l.scenario_text),
-        Ok(LogKind::Simulation) => read_sim_mcap(path).map(|l| l.scenario_text),
-        Err(e) => Err(e),
-    };
+    // one read of the file; only its container and attachment matter here
+    let bytes = read_bytes(path)?;
+    let container = Container::parse(&bytes);
+    let attached = container
+        .as_ref()
+        .ok()
+        .filter(|c| LogKind::of(c).is_ok())
+        .map(|c| c.attachment("scenario.toml"));
     match attached {
-        Ok(text) if text == scenario_text => Ok(()),
-        Ok(_) => refuse("a log of another scenario of the same name"),
-        Err(_) => refuse("something other than an rdv log"),
+        Some(Some(text)) if text == scenario_text.as_bytes() => Ok(()),
+        Some(_) => refuse("a log of another scenario of the same name"),
+        None => refuse("something other than an rdv log"),
     }
 }

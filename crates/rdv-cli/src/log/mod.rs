@@ -1,7 +1,10 @@
 //! MCAP logs for Foxglove: the topics and schemas ([`schema`]), writing a
 //! [`Solution`](crate::solve::Solution) ([`mod@write`]) and reading a log back
-//! ([`mod@read`]); a simulated flight's log ([`sim`], [`sim_read`]); whether
-//! a default-named log may be replaced ([`guard`]).
+//! ([`mod@read`]); a simulated flight's log ([`sim`], [`sim_read`]); the
+//! checks of the MCAP container ([`container`], with [`layout`] the record
+//! layouts) and of either kind of log
+//! ([`mod@open`]) that every reader goes through; whether a default-named log
+//! may be replaced ([`guard`]).
 //!
 //! Viewer convention: Foxglove's 3D panel is right-handed with `z` up, so
 //! positions are logged in East-North-Up (`x = east`, `y = north`,
@@ -18,13 +21,17 @@
 //! attachment. Log times are the trajectory's own times, so identical runs
 //! give identical files.
 
+pub mod container;
 pub mod guard;
+pub mod layout;
+pub mod open;
 pub mod read;
 pub mod schema;
 pub mod sim;
 pub mod sim_read;
 pub mod write;
 
+pub use open::{open, verify_bytes, Log, LogKind};
 pub use read::{logged_trajectory, read_mcap, LogContents};
 pub use schema::{FRAME_TRANSFORM_SCHEMA, SCENE_UPDATE_SCHEMA, TOPICS};
 pub use write::{mcap_bytes, write_mcap};

@@ -1,14 +1,16 @@
 //! Reading an MCAP log written by rdv back into the records it was written
 //! from, and the problem and trajectory it holds.
 
+use super::container::Container;
+use super::open::{open, Log};
 use crate::error::Error;
-use crate::files::read_bytes;
 use crate::nlp::Trajectory;
 use crate::overrides::{check_kaggr, Caller, Overrides};
 use crate::record::StateRecord;
 use crate::scenario_file::ScenarioFile;
 use crate::solve::build_problem;
 use crate::summary::Summary;
+use crate::text::count;
 use rdv_core::model::{NU, NX};
 use rdv_core::problem::Problem;
 use rdv_core::pronto::IterationRecord;
@@ -49,56 +51,93 @@ impl LogContents {
     }
 }
 
-/// Reads and verifies an MCAP log written by rdv.
+/// Reads and verifies a solve's MCAP log (see [`open`]
+/// for what is checked).
 pub fn read_mcap(path: &Path) -> Result<LogContents, Error> {
-    let bytes = read_bytes(path)?;
-    let bad =
-        |m: String| Error::Usage(format!("{}: not a valid rdv MCAP log: {m}", path.display()));
-    let mut counts = BTreeMap::new();
-    let mut schemas = BTreeMap::new();
+    match open(path)? {
+        Log::Solve(log) => Ok(*log),
+        Log::Simulation(_) => Err(Error::Usage(format!(
+            "{}: a simulated flight's log, not a solve's (rdv inspect reads both)",
+            path.display()
+        ))),
+    }
+}
+
+/// The first knot whose values are not all finite.
+fn first_non_finite(states: &[StateRecord]) -> Option<&StateRecord> {
+    states
+        .iter()
+        .find(|r| !(r.x().iter().chain(r.u().iter()).all(|v| v.is_finite()) && r.t.is_finite()))
+}
+
+/// A solve's log from its checked container: the run summary and the
+/// scenario present and parseable, one state record and two transforms
+/// per knot of the summary, one solver record per iteration, and every
+/// state finite unless the summary says the solve did not converge. The
+/// error names the first defect.
+pub fn solve_log(c: &Container) -> Result<LogContents, String> {
+    let text = c
+        .metadata("rdv.run")
+        .and_then(|m| m.get("summary"))
+        .ok_or("no run summary (metadata rdv.run)")?;
+    let summary: Summary =
+        serde_json::from_str(text).map_err(|e| format!("the run summary: {e}"))?;
+    let scenario_text = attached_scenario(c, "scenario.toml")?;
     let mut states = Vec::new();
-    let mut iterations = Vec::new();
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))?;
-    for msg in stream {
-        let msg = msg.map_err(|e| bad(e.to_string()))?;
-        let topic = msg.channel.topic.clone();
-        *counts.entry(topic.clone()).or_insert(0) += 1;
-        if let Some(s) = &msg.channel.schema {
-            schemas.insert(topic.clone(), s.name.clone());
-        }
-        let what = |e: serde_json::Error| bad(format!("{topic} message: {e}"));
-        match topic.as_str() {
-            "/rdv/state" => states.push(serde_json::from_slice(&msg.data).map_err(what)?),
-            "/rdv/solver" => iterations.push(serde_json::from_slice(&msg.data).map_err(what)?),
-            _ => {}
+    for (i, m) in c.on("/rdv/state").enumerate() {
+        let r =
+            serde_json::from_slice(&m.data).map_err(|e| format!("/rdv/state message {i}: {e}"))?;
+        states.push(r);
+    }
+    let mut iterations: Vec<IterationRecord> = Vec::new();
+    for (i, m) in c.on("/rdv/solver").enumerate() {
+        let r =
+            serde_json::from_slice(&m.data).map_err(|e| format!("/rdv/solver message {i}: {e}"))?;
+        iterations.push(r);
+    }
+    let counts = c.counts();
+    let expected = [
+        ("/rdv/state", summary.knots, "one per knot"),
+        ("/tf/uav", summary.knots, "one per knot"),
+        ("/tf/ugv", summary.knots, "one per knot"),
+        ("/rdv/solver", summary.iterations, "one per iteration"),
+        ("/scene", 1, "one scene"),
+    ];
+    for (topic, n, why) in expected {
+        let found = counts.get(topic).copied().unwrap_or(0);
+        if found != n {
+            return Err(format!(
+                "{} on {topic}, where the run summary calls for {n} ({why})",
+                count(found, "message")
+            ));
         }
     }
-    let summary_section = mcap::Summary::read(&bytes)
-        .map_err(|e| bad(e.to_string()))?
-        .ok_or_else(|| bad("no summary section".into()))?;
-    let mut summary = None;
-    for idx in &summary_section.metadata_indexes {
-        let md = mcap::read::metadata(&bytes, idx).map_err(|e| bad(e.to_string()))?;
-        if let (true, Some(s)) = (md.name == "rdv.run", md.metadata.get("summary")) {
-            let parsed = serde_json::from_str(s).map_err(|e| bad(format!("run summary: {e}")))?;
-            summary = Some(parsed);
-        }
-    }
-    let mut scenario_text = String::new();
-    for idx in &summary_section.attachment_indexes {
-        let a = mcap::read::attachment(&bytes, idx).map_err(|e| bad(e.to_string()))?;
-        if a.name == "scenario.toml" {
-            scenario_text = String::from_utf8_lossy(&a.data).into_owned();
-        }
+    if let (Some(r), true) = (first_non_finite(&states), summary.converged) {
+        return Err(format!(
+            "the knot at t = {} s has a non-finite value, but the run summary says converged",
+            r.t
+        ));
     }
     Ok(LogContents {
         counts,
-        schemas,
+        schemas: c.schemas.clone(),
         states,
         iterations,
-        summary: summary.ok_or_else(|| bad("no rdv.run summary".into()))?,
+        summary,
         scenario_text,
     })
+}
+
+/// The attachment `name` of a log: present, UTF-8, and a scenario file
+/// that parses.
+pub(super) fn attached_scenario(c: &Container, name: &str) -> Result<String, String> {
+    let bytes = c
+        .attachment(name)
+        .ok_or_else(|| format!("no {name} attachment"))?;
+    let text =
+        String::from_utf8(bytes.to_vec()).map_err(|_| format!("attachment {name} is not UTF-8"))?;
+    ScenarioFile::parse(&text, &format!("attachment {name}")).map_err(|e| e.to_string())?;
+    Ok(text)
 }
 
 /// The problem a log (read from `path`) was solved for, rebuilt from its

@@ -1,21 +1,14 @@
-//! Reading a simulation's MCAP log back ([`read_sim_mcap`]), and telling a
-//! simulation's log from a solve's ([`log_kind`]).
+//! Reading a simulation's MCAP log back ([`read_sim_mcap`], [`sim_log`]).
 
+use super::container::Container;
+use super::open::{open, Log};
+use super::read::attached_scenario;
 use super::sim::SIMULATION_ATTACHMENT;
 use crate::error::Error;
-use crate::files::read_bytes;
 use crate::sim::summary::SimSummary;
+use crate::text::count;
 use std::collections::BTreeMap;
 use std::path::Path;
-
-/// What an rdv log holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LogKind {
-    /// A solve (`rdv solve`: metadata `rdv.run`).
-    Solve,
-    /// A simulated flight (`rdv simulate`: metadata `rdv.simulate`).
-    Simulation,
-}
 
 /// A simulation log's contents.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,82 +25,76 @@ pub struct SimLogContents {
     pub scenario_in_effect: String,
 }
 
-/// The summary section of the MCAP bytes read from `path`, or the error
-/// naming the file.
-fn summary_section(path: &Path, bytes: &[u8]) -> Result<mcap::Summary, Error> {
-    let bad =
-        |m: String| Error::Usage(format!("{}: not a valid rdv MCAP log: {m}", path.display()));
-    mcap::Summary::read(bytes)
-        .map_err(|e| bad(e.to_string()))?
-        .ok_or_else(|| bad("no summary section".into()))
-}
-
-/// Whether the log at `path` is a solve's or a simulation's.
-pub fn log_kind(path: &Path) -> Result<LogKind, Error> {
-    let bytes = read_bytes(path)?;
-    let section = summary_section(path, &bytes)?;
-    for idx in &section.metadata_indexes {
-        match idx.name.as_str() {
-            "rdv.run" => return Ok(LogKind::Solve),
-            "rdv.simulate" => return Ok(LogKind::Simulation),
-            _ => {}
-        }
-    }
-    Err(Error::Usage(format!(
-        "{}: not a valid rdv MCAP log: no rdv.run or rdv.simulate metadata",
-        path.display()
-    )))
-}
-
-/// Reads and checks a simulation's log: every message parsed as MCAP, the
-/// summary, both attachments.
+/// Reads and verifies a simulation's MCAP log (see
+/// [`open`] for what is checked).
 pub fn read_sim_mcap(path: &Path) -> Result<SimLogContents, Error> {
-    let bytes = read_bytes(path)?;
-    let bad = |m: String| {
-        Error::Usage(format!(
-            "{}: not a valid rdv simulation log: {m}",
+    match open(path)? {
+        Log::Simulation(log) => Ok(*log),
+        Log::Solve(_) => Err(Error::Usage(format!(
+            "{}: a solve's log, not a simulated flight's (rdv inspect reads both)",
             path.display()
-        ))
-    };
-    let mut counts = BTreeMap::new();
-    let mut schemas = BTreeMap::new();
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))?;
-    for msg in stream {
-        let msg = msg.map_err(|e| bad(e.to_string()))?;
-        let topic = msg.channel.topic.clone();
-        serde_json::from_slice::<serde_json::Value>(&msg.data)
-            .map_err(|e| bad(format!("{topic} message: {e}")))?;
-        *counts.entry(topic.clone()).or_insert(0) += 1;
-        if let Some(s) = &msg.channel.schema {
-            schemas.insert(topic, s.name.clone());
+        ))),
+    }
+}
+
+/// The per-step topics of a simulation log: one message each per sample.
+const PER_SAMPLE: [&str; 4] = ["/sim/state", "/sim/tf/uav", "/sim/tf/ugv", "/sim/wind"];
+
+/// A simulation's log from its checked container: the summary and both
+/// scenario attachments present and parseable, every message JSON, one
+/// message per sample on each per-step topic, one `/replan` message per
+/// replan of the summary, and no null (non-finite) truth state in a
+/// flight the summary says landed. The error names the first defect.
+pub fn sim_log(c: &Container) -> Result<SimLogContents, String> {
+    let text = c
+        .metadata("rdv.simulate")
+        .and_then(|m| m.get("summary"))
+        .ok_or("no simulation summary (metadata rdv.simulate)")?;
+    let summary: SimSummary =
+        serde_json::from_str(text).map_err(|e| format!("the simulation summary: {e}"))?;
+    let scenario_text = attached_scenario(c, "scenario.toml")?;
+    let scenario_in_effect = attached_scenario(c, SIMULATION_ATTACHMENT)?;
+    let mut first_null = None;
+    for (i, m) in c.messages.iter().enumerate() {
+        let v: serde_json::Value =
+            serde_json::from_slice(&m.data).map_err(|e| format!("{} message {i}: {e}", m.topic))?;
+        let null = v
+            .as_object()
+            .is_some_and(|o| o.values().any(serde_json::Value::is_null));
+        if m.topic == "/sim/state" && null && first_null.is_none() {
+            first_null = Some(m.log_time);
         }
     }
-    let section = summary_section(path, &bytes)?;
-    let mut summary = None;
-    for idx in &section.metadata_indexes {
-        let md = mcap::read::metadata(&bytes, idx).map_err(|e| bad(e.to_string()))?;
-        if let (true, Some(s)) = (md.name == "rdv.simulate", md.metadata.get("summary")) {
-            summary = Some(serde_json::from_str(s).map_err(|e| bad(format!("summary: {e}")))?);
+    let counts = c.counts();
+    let samples = counts.get(PER_SAMPLE[0]).copied().unwrap_or(0);
+    let expected = PER_SAMPLE
+        .iter()
+        .map(|t| (*t, samples, "one per sample of /sim/state"))
+        .chain([(
+            "/replan",
+            summary.replans.count,
+            "one per replan of the summary",
+        )]);
+    for (topic, n, why) in expected {
+        let found = counts.get(topic).copied().unwrap_or(0);
+        if found != n || samples == 0 {
+            return Err(format!(
+                "{} on {topic}, where {n} are called for ({why})",
+                count(found, "message")
+            ));
         }
     }
-    let (mut scenario_text, mut scenario_in_effect) = (None, None);
-    for idx in &section.attachment_indexes {
-        let a = mcap::read::attachment(&bytes, idx).map_err(|e| bad(e.to_string()))?;
-        let text = String::from_utf8(a.data.into_owned())
-            .map_err(|_| bad(format!("attachment {} is not UTF-8", a.name)))?;
-        match a.name.as_str() {
-            "scenario.toml" => scenario_text = Some(text),
-            n if n == SIMULATION_ATTACHMENT => scenario_in_effect = Some(text),
-            _ => {}
-        }
+    if let (Some(t), true) = (first_null, summary.outcome == "landed") {
+        return Err(format!(
+            "the truth state at t = {} s is not finite, but the summary says landed",
+            t as f64 * 1e-9
+        ));
     }
-    let missing = |what: &str| bad(format!("no {what}"));
     Ok(SimLogContents {
         counts,
-        schemas,
-        summary: summary.ok_or_else(|| missing("rdv.simulate summary"))?,
-        scenario_text: scenario_text.ok_or_else(|| missing("scenario.toml attachment"))?,
-        scenario_in_effect: scenario_in_effect
-            .ok_or_else(|| missing("simulation.toml attachment"))?,
+        schemas: c.schemas.clone(),
+        summary,
+        scenario_text,
+        scenario_in_effect,
     })
 }

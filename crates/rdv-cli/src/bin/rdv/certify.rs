@@ -1,6 +1,6 @@
 //! `rdv certify`: the optimality certificate of a logged or solved trajectory.
 
-use crate::args::CertifyArgs;
+use rdv_cli::args::CertifyArgs;
 use rdv_cli::error::Error;
 use std::process::ExitCode;
 
@@ -18,6 +18,10 @@ pub fn run(a: CertifyArgs) -> Result<ExitCode, Error> {
     use rdv_cli::solve::solve_scenario;
     use rdv_cli::text::{certificate_text, polish_text};
     use serde_json::json;
+
+    if let Some(limit) = a.max_log_bytes {
+        rdv_cli::files::set_log_limit(limit);
+    }
 
     let json_out = a.json.as_deref().map(Output::parse);
     if let Some(o) = &json_out {

@@ -2,12 +2,11 @@
 //! print a verdict, its summary and channels, and optionally write its
 //! scenario out.
 
-use crate::args::InspectArgs;
+use rdv_cli::args::InspectArgs;
 use rdv_cli::error::Error;
 use rdv_cli::files::{check_distinct, check_writable, write_atomic};
-use rdv_cli::log::read_mcap;
 use rdv_cli::log::sim::SIMULATION_ATTACHMENT;
-use rdv_cli::log::sim_read::{log_kind, read_sim_mcap, LogKind};
+use rdv_cli::log::{open, Log};
 use rdv_cli::text::{count, summary_text, Detail};
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -26,40 +25,41 @@ struct Inspected {
 
 /// Runs `rdv inspect`.
 pub fn run(a: InspectArgs) -> Result<ExitCode, Error> {
+    if let Some(limit) = a.max_log_bytes {
+        rdv_cli::files::set_log_limit(limit);
+    }
     if let Some(out) = &a.scenario_out {
         check_writable(out)?;
         check_distinct(&[("the log", &a.file)], &[("--scenario-out", out)])?;
     }
-    let log = match log_kind(&a.file)? {
-        LogKind::Solve => {
-            let log = read_mcap(&a.file)?;
-            Inspected {
-                kind: "a solve's log",
-                text: summary_text(&log.summary, Detail::Plain),
-                summary: log.summary.to_value(),
-                attachments: vec![("scenario.toml", log.scenario_text.len())],
-                counts: log.counts,
-                schemas: log.schemas,
-                scenario: log.scenario_text,
-            }
-        }
-        LogKind::Simulation => {
-            let log = read_sim_mcap(&a.file)?;
-            Inspected {
-                kind: "a simulated flight's log",
-                text: String::new(),
-                summary: log.summary.to_value(),
-                attachments: vec![
-                    ("scenario.toml", log.scenario_text.len()),
-                    (SIMULATION_ATTACHMENT, log.scenario_in_effect.len()),
-                ],
-                counts: log.counts,
-                schemas: log.schemas,
-                scenario: log.scenario_in_effect,
-            }
-        }
+    let log = match open(&a.file)? {
+        Log::Solve(log) => Inspected {
+            kind: "a solve's log",
+            text: summary_text(&log.summary, Detail::Plain),
+            summary: log.summary.to_value(),
+            attachments: vec![("scenario.toml", log.scenario_text.len())],
+            counts: log.counts,
+            schemas: log.schemas,
+            scenario: log.scenario_text,
+        },
+        Log::Simulation(log) => Inspected {
+            kind: "a simulated flight's log",
+            text: String::new(),
+            summary: log.summary.to_value(),
+            attachments: vec![
+                ("scenario.toml", log.scenario_text.len()),
+                (SIMULATION_ATTACHMENT, log.scenario_in_effect.len()),
+            ],
+            counts: log.counts,
+            schemas: log.schemas,
+            scenario: log.scenario_in_effect,
+        },
     };
-    print_log(&a, &log)?;
+    if a.verify {
+        print_verified(&a, &log)?;
+    } else {
+        print_log(&a, &log)?;
+    }
     if let Some(out) = &a.scenario_out {
         write_atomic(out, log.scenario.as_bytes())?;
         outln!("scenario   written to {}", out.display());
@@ -67,7 +67,8 @@ pub fn run(a: InspectArgs) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_log(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
+/// The verdict line: what the log is and what it holds.
+fn verdict(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
     let messages: usize = log.counts.values().sum();
     outln!(
         "verdict    valid: {} written by rdv ({} on {}, {} attached)",
@@ -77,6 +78,21 @@ fn print_log(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
         count(log.attachments.len(), "file")
     );
     outln!("file       {}", a.file.display());
+    Ok(())
+}
+
+/// `--verify`: the verdict and the checks it rests on.
+fn print_verified(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
+    verdict(a, log)?;
+    outln!("verified   MCAP magic, record lengths, data, summary and chunk CRCs");
+    outln!("verified   statistics, chunk, attachment and metadata indexes against the records");
+    outln!("verified   the summary and every attached scenario parse; every message parses");
+    outln!("verified   message counts against the summary's; states finite or the run flagged as failed");
+    Ok(())
+}
+
+fn print_log(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
+    verdict(a, log)?;
     out!("{}", log.text);
     outln!("channels");
     for (topic, n) in &log.counts {

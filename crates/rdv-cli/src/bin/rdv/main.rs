@@ -25,7 +25,6 @@ macro_rules! errln {
     ($($t:tt)*) => { rdv_cli::files::print_err(&(format!($($t)*) + "\n")) };
 }
 
-mod args;
 mod certify;
 mod inspect;
 mod outputs;
@@ -35,8 +34,8 @@ mod simulate;
 mod solve;
 mod sweep;
 
-use args::{Cli, Command};
 use clap::Parser;
+use rdv_cli::args::{Cli, Command};
 use rdv_cli::error::Error;
 use std::process::ExitCode;
 
@@ -80,6 +79,9 @@ fn usage_message(e: &clap::Error) -> String {
 }
 
 fn main() -> ExitCode {
+    if let Err(e) = rdv_cli::temporary::remove_on_signals() {
+        errln!("rdv: warning: no signal handler ({e}): a kill may leave a temporary file");
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) if !e.use_stderr() => {

@@ -1,6 +1,6 @@
 //! `rdv scenario` and `rdv check`: print a built-in scenario file, validate one.
 
-use crate::args::{CheckArgs, ScenarioArgs};
+use rdv_cli::args::{CheckArgs, ScenarioArgs};
 use rdv_cli::error::Error;
 use rdv_cli::scenario_file::{builtin_text, renamed, ScenarioFile};
 use std::process::ExitCode;
@@ -18,6 +18,11 @@ pub fn print(a: ScenarioArgs) -> Result<ExitCode, Error> {
 pub fn check(a: CheckArgs) -> Result<ExitCode, Error> {
     let (f, _) = ScenarioFile::load(&a.file)?;
     f.to_core()?;
-    outln!("{}: valid scenario '{}'", a.file.display(), f.name);
+    let name = if rdv_cli::files::is_stdin(&a.file) {
+        "standard input".to_string()
+    } else {
+        a.file.display().to_string()
+    };
+    outln!("{name}: valid scenario '{}'", f.name);
     Ok(ExitCode::SUCCESS)
 }

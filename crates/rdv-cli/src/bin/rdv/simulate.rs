@@ -1,7 +1,7 @@
 //! `rdv simulate`: fly the plan with the onboard loop in disturbances.
 
-use crate::args::SimulateArgs;
 use crate::outputs::RunOutputs;
+use rdv_cli::args::SimulateArgs;
 use rdv_cli::error::Error;
 use rdv_cli::files::Output;
 use rdv_cli::log::sim::write_sim_mcap;
@@ -22,7 +22,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
     let default_name = format!(
         "{}_k{}_sim.mcap",
-        rdv_cli::solve::file_name_part(&file.name),
+        rdv_cli::scenario_file::file_name_part(&file.name),
         rdv_cli::solve::format_k(k)
     );
     let outputs = RunOutputs::check(

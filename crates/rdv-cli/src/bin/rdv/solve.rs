@@ -1,8 +1,8 @@
 //! `rdv solve`: solve a scenario at one `k_aggr`, log it, print its summary.
 
-use crate::args::SolveArgs;
 use crate::outputs::RunOutputs;
 use crate::progress::Progress;
+use rdv_cli::args::SolveArgs;
 use rdv_cli::error::Error;
 use rdv_cli::files::Output;
 use rdv_cli::log::write_mcap;
@@ -15,6 +15,8 @@ use std::process::ExitCode;
 
 /// Runs `rdv solve`: every input and output checked before the solve.
 pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
+    // --max-time bounds the solve, the polish and the certificate together
+    let clock = std::time::Instant::now();
     let caller = Caller::CommandLine;
     let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
@@ -45,8 +47,13 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     let sol = solve_scenario(&file, &text, k, &overrides, caller, &mut |r| progress.on(r));
     progress.finish();
     let mut sol = sol?;
+    let mut skipped = String::new();
     if offline {
-        polish_and_certify(&mut sol, a.polish);
+        let left = || {
+            a.max_time
+                .map_or(f64::INFINITY, |t| t - clock.elapsed().as_secs_f64())
+        };
+        skipped = polish_and_certify(&mut sol, a.polish, &left);
     }
     write_mcap(&sol, &out)?;
     let summary = Summary::of(&sol, Timing::Include);
@@ -61,7 +68,7 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
         Detail::Plain
     };
     let report = format!(
-        "{}{}log        {}\n",
+        "{}{}{skipped}log        {}\n",
         summary_text(&summary, detail),
         offline_text(&sol),
         out.display()
@@ -75,16 +82,33 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     Ok(crate::finished(converged(&sol.outcome.status)))
 }
 
-/// Polishes (with `polish`) and certifies a solution.
+/// Polishes (with `polish`) and certifies a solution within the time
+/// `left()` of the command's budget \[s\]; returns what was not made for
+/// lack of time, in words.
 #[cfg(feature = "certify")]
-fn polish_and_certify(sol: &mut Solution, polish: bool) {
+fn polish_and_certify(sol: &mut Solution, polish: bool, left: &dyn Fn() -> f64) -> String {
     use rdv_cli::certify::CertifyOptions;
     use rdv_cli::polish::PolishOptions;
+    let spent = |what: &str| format!("{what:15} not made: the --max-time budget was spent\n");
+    if polish && left() <= 0.0 {
+        return spent("polish") + &spent("certificate");
+    }
     if polish {
-        sol.polish(&PolishOptions::default());
+        let defaults = PolishOptions::default();
+        let options = PolishOptions {
+            max_time_s: defaults.max_time_s.min(left()),
+            ..defaults
+        };
+        sol.polish(&options);
+    }
+    if left() <= 0.0 {
+        return spent("certificate");
     }
     sol.certify(&CertifyOptions::default());
+    String::new()
 }
 
 #[cfg(not(feature = "certify"))]
-fn polish_and_certify(_sol: &mut Solution, _polish: bool) {}
+fn polish_and_certify(_sol: &mut Solution, _polish: bool, _left: &dyn Fn() -> f64) -> String {
+    String::new()
+}

@@ -1,7 +1,7 @@
 //! `rdv sweep`: solve at several `k_aggr` and print the comparison table.
 
-use crate::args::SweepArgs;
 use crate::progress::Progress;
+use rdv_cli::args::SweepArgs;
 use rdv_cli::error::Error;
 use rdv_cli::files::{check_distinct, check_writable, write_atomic};
 use rdv_cli::log::guard::check_replaceable;
@@ -51,6 +51,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Error> {
                 log.display()
             )));
         }
+        check_writable(log)?;
         check_replaceable(log, &text)?;
     }
     let inputs: Vec<(&str, &Path)> = a

@@ -1,4 +1,5 @@
-//! The command line's arguments (clap): one struct per subcommand.
+//! The `rdv` command line's arguments (clap): one struct per subcommand.
+//! The checks of their values against their ranges are in [`crate::overrides`].
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -40,7 +41,7 @@ pub enum Command {
 /// `rdv solve`
 #[derive(Args)]
 pub struct SolveArgs {
-    /// Scenario file (TOML); default: the built-in straight-line scenario.
+    /// Scenario file (TOML; `-` reads standard input); default: the built-in straight-line scenario.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Aggressiveness index in [0, 1].
@@ -92,7 +93,7 @@ pub struct CertifyArgs {
     /// An MCAP log written by rdv (its scenario, k_aggr and dt are used);
     /// without it, the scenario is solved first.
     pub file: Option<PathBuf>,
-    /// Scenario file (TOML) to solve when no log is given; default: the built-in straight-line scenario.
+    /// Scenario file (TOML; `-` reads standard input) to solve when no log is given; default: the built-in straight-line scenario.
     #[arg(long, conflicts_with = "file")]
     pub scenario: Option<PathBuf>,
     /// Aggressiveness index in [0, 1] when no log is given.
@@ -118,12 +119,15 @@ pub struct CertifyArgs {
     /// Write the certificate JSON to FILE, or to standard output with `-`.
     #[arg(long)]
     pub json: Option<String>,
+    /// Largest log to read, in bytes (default 4 GiB).
+    #[arg(long, value_parser = log_bytes)]
+    pub max_log_bytes: Option<u64>,
 }
 
 /// `rdv sweep`
 #[derive(Args)]
 pub struct SweepArgs {
-    /// Scenario file (TOML); default: the built-in straight-line scenario.
+    /// Scenario file (TOML; `-` reads standard input); default: the built-in straight-line scenario.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Comma-separated aggressiveness indices.
@@ -166,6 +170,14 @@ pub struct InspectArgs {
     /// FILE` flies it again); for a solve, the scenario file as given.
     #[arg(long)]
     pub scenario_out: Option<PathBuf>,
+    /// Print only what was verified (every log is verified; a defect
+    /// exits 2 naming it): CRCs, indexes, statistics, the summary and
+    /// attachments, message counts against the summary, finite states.
+    #[arg(long)]
+    pub verify: bool,
+    /// Largest log to read, in bytes (default 4 GiB).
+    #[arg(long, value_parser = log_bytes)]
+    pub max_log_bytes: Option<u64>,
 }
 
 /// `rdv scenario`
@@ -184,7 +196,7 @@ pub struct ScenarioArgs {
 /// `rdv check`
 #[derive(Args)]
 pub struct CheckArgs {
-    /// The scenario file.
+    /// The scenario file (`-` reads standard input).
     pub file: PathBuf,
 }
 
@@ -192,7 +204,8 @@ pub struct CheckArgs {
 #[derive(Args)]
 pub struct SimulateArgs {
     /// Scenario file (TOML; its `[simulation]` and `[touchdown]` sections
-    /// set the disturbances); default: the built-in straight-line scenario.
+    /// set the disturbances; `-` reads standard input); default: the built-in
+    /// straight-line scenario.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Aggressiveness index in [0, 1].
@@ -266,4 +279,13 @@ fn thread_count(s: &str) -> Result<i64, String> {
     s.trim()
         .parse::<i64>()
         .map_err(|_| "allowed a whole number from 0 (one per core) to 256".to_string())
+}
+
+/// A log size limit: a whole number of bytes from 1 to 2^64 - 1.
+fn log_bytes(s: &str) -> Result<u64, String> {
+    s.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("allowed a whole number of bytes from 1 to {}", u64::MAX))
 }
