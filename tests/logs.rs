@@ -117,7 +117,10 @@ fn refused(dir: &Path, bytes: &[u8], defect: &str) {
     ] {
         let (code, out, err) = run(dir, &args);
         assert_eq!(code, 2, "{args:?} on a log with {defect:?}: {out}{err}");
-        assert!(err.contains("damaged.mcap: not a valid rdv MCAP log: "), "{err}");
+        assert!(
+            err.contains("damaged.mcap: not a valid rdv MCAP log: "),
+            "{err}"
+        );
         assert!(err.contains(defect), "{args:?}: wanted {defect:?} in {err}");
         assert!(out.is_empty(), "{out}");
     }

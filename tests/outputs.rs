@@ -257,7 +257,10 @@ fn sweep_refuses_an_unwritable_log_directory_before_the_first_solve() {
         eprintln!("skipped: /sys accepts new files here");
         return;
     }
-    let (code, out, err) = run(dir.path(), &["sweep", "--out-dir", "/sys", "--kaggr", "0,1"]);
+    let (code, out, err) = run(
+        dir.path(),
+        &["sweep", "--out-dir", "/sys", "--kaggr", "0,1"],
+    );
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("/sys/straight_k0.00.mcap"), "{err}");
     // no solve ran: no table row, not even its header
