@@ -67,7 +67,6 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
 /// it in errors): anything else (a device, a FIFO, a directory) is refused
 /// without being opened, so nothing blocks or reads forever.
 fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> {
-    use std::io::Read;
     let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
     if !meta.is_file() {
         let message = format!(
@@ -91,15 +90,19 @@ fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> {
         return Err(over(meta.len()));
     }
     let file = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
+    // a file that grew while it was read is refused too
+    read_at_most(file, limit)
+        .map_err(|e| io_error(path, e))?
+        .ok_or_else(|| over(limit.saturating_add(1)))
+}
+
+/// Reads `r` to its end, or `None` once it has given more than `limit`
+/// bytes (reading one past the limit, never more).
+fn read_at_most(r: impl std::io::Read, limit: u64) -> std::io::Result<Option<Vec<u8>>> {
+    use std::io::Read;
     let mut bytes = Vec::new();
-    file.take(limit.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| io_error(path, e))?;
-    // a file that grew while it was read
-    if bytes.len() as u64 > limit {
-        return Err(over(bytes.len() as u64));
-    }
-    Ok(bytes)
+    r.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    Ok((bytes.len() as u64 <= limit).then_some(bytes))
 }
 
 /// Whether an input path is `-`: standard input.
@@ -120,19 +123,10 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
 
 /// Reads standard input to its end, refused past `limit` bytes.
 fn read_stdin(limit: u64, what: &str) -> Result<Vec<u8>, Error> {
-    use std::io::Read;
     let name = Path::new("standard input");
-    let mut bytes = Vec::new();
-    std::io::stdin()
-        .lock()
-        .take(limit.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| io_error(name, e))?;
-    if bytes.len() as u64 > limit {
-        let message = format!("over the {limit}-byte limit of a {what}");
-        return Err(io_error(name, message));
-    }
-    Ok(bytes)
+    read_at_most(std::io::stdin().lock(), limit)
+        .map_err(|e| io_error(name, e))?
+        .ok_or_else(|| io_error(name, format!("over the {limit}-byte limit of a {what}")))
 }
 
 /// Reads a log (at most [`log_limit`] bytes, a regular file).

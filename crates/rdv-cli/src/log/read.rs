@@ -103,15 +103,7 @@ pub fn solve_log(c: &Container) -> Result<LogContents, String> {
         ("/rdv/solver", summary.iterations, "one per iteration"),
         ("/scene", 1, "one scene"),
     ];
-    for (topic, n, why) in expected {
-        let found = counts.get(topic).copied().unwrap_or(0);
-        if found != n {
-            return Err(format!(
-                "{} on {topic}, where the run summary calls for {n} ({why})",
-                count(found, "message")
-            ));
-        }
-    }
+    check_counts(&counts, &expected, "the run summary")?;
     if let (Some(r), true) = (first_non_finite(&states), summary.converged) {
         return Err(format!(
             "the knot at t = {} s has a non-finite value, but the run summary says converged",
@@ -126,6 +118,25 @@ pub fn solve_log(c: &Container) -> Result<LogContents, String> {
         summary,
         scenario_text,
     })
+}
+
+/// Checks each topic's message count against what `whose` (a summary)
+/// calls for: `(topic, count, why)`.
+pub(super) fn check_counts(
+    counts: &BTreeMap<String, usize>,
+    expected: &[(&str, usize, &str)],
+    whose: &str,
+) -> Result<(), String> {
+    for &(topic, n, why) in expected {
+        let found = counts.get(topic).copied().unwrap_or(0);
+        if found != n {
+            return Err(format!(
+                "{} on {topic}, where {whose} calls for {n} ({why})",
+                count(found, "message")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The attachment `name` of a log: present, UTF-8, and a scenario file

@@ -2,11 +2,10 @@
 
 use super::container::Container;
 use super::open::{open, Log};
-use super::read::attached_scenario;
+use super::read::{attached_scenario, check_counts};
 use super::sim::SIMULATION_ATTACHMENT;
 use crate::error::Error;
 use crate::sim::summary::SimSummary;
-use crate::text::count;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -67,23 +66,18 @@ pub fn sim_log(c: &Container) -> Result<SimLogContents, String> {
     }
     let counts = c.counts();
     let samples = counts.get(PER_SAMPLE[0]).copied().unwrap_or(0);
-    let expected = PER_SAMPLE
+    if samples == 0 {
+        return Err(format!(
+            "no messages on {}: a flight has at least one sample",
+            PER_SAMPLE[0]
+        ));
+    }
+    let mut expected: Vec<(&str, usize, &str)> = PER_SAMPLE
         .iter()
         .map(|t| (*t, samples, "one per sample of /sim/state"))
-        .chain([(
-            "/replan",
-            summary.replans.count,
-            "one per replan of the summary",
-        )]);
-    for (topic, n, why) in expected {
-        let found = counts.get(topic).copied().unwrap_or(0);
-        if found != n || samples == 0 {
-            return Err(format!(
-                "{} on {topic}, where {n} are called for ({why})",
-                count(found, "message")
-            ));
-        }
-    }
+        .collect();
+    expected.push(("/replan", summary.replans.count, "one per replan"));
+    check_counts(&counts, &expected, "the simulation summary")?;
     if let (Some(t), true) = (first_null, summary.outcome == "landed") {
         return Err(format!(
             "the truth state at t = {} s is not finite, but the summary says landed",
