@@ -187,6 +187,14 @@ impl Pronto<'_, '_, '_> {
     ) -> Result<Iterated, Status> {
         let s = self.s;
         let t_start = self.elapsed();
+        // an iteration the budget cannot finish is not started: it is
+        // predicted to take as long as the mean of those before it
+        if self.iteration > 0 {
+            let mean = (self.timing.direction + self.timing.line_search) / self.iteration as f64;
+            if t_start + mean > s.max_time {
+                return Err(Status::TimeLimit);
+            }
+        }
         let (dh, curvature) = self.search_direction(sp, policy)?;
         let t_direction = self.elapsed();
         self.timing.direction += t_direction - t_start;
