@@ -1,4 +1,5 @@
-//! MCAP logs for Foxglove: the topics and schemas ([`schema`]), writing a
+//! MCAP logs for Foxglove: the topics and schemas ([`schema`]), Foxglove's
+//! message types as written ([`foxglove`]), writing a
 //! [`Solution`](crate::solve::Solution) ([`mod@write`]) and reading a log back
 //! ([`mod@read`]); a simulated flight's log ([`sim`], [`sim_read`]); the
 //! checks of the MCAP container ([`container`], with [`layout`] the record
@@ -22,6 +23,7 @@
 //! give identical files.
 
 pub mod container;
+pub mod foxglove;
 pub mod guard;
 pub mod layout;
 pub mod open;

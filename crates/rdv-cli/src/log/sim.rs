@@ -12,11 +12,11 @@
 //! identical files; with [`Timing::Include`] the replans' solve times are
 //! logged too, and the file is then the machine's.
 
-use super::schema::record_schema;
-use super::write::{
-    attach_toml, attitude, enu, foxglove_schemas, mcap_error, message, ns, stamp, transform,
-    writer, Writer,
+use super::foxglove::{
+    attitude, enu, ns, transform, Color, LineStrip, SceneEntity, SceneUpdate, Sphere,
 };
+use super::schema::record_schema;
+use super::write::{attach_toml, foxglove_schemas, mcap_error, message, writer, Writer};
 use crate::error::Error;
 use crate::files::write_atomic;
 use crate::sim::flight::Sample;
@@ -25,7 +25,6 @@ use crate::sim::Simulation;
 use crate::summary::Timing;
 use rdv_core::pronto::record::serde_support::nullable;
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -226,38 +225,27 @@ pub fn flown_plans(sim: &Simulation) -> Vec<(f64, &[[f64; 3]])> {
         .collect()
 }
 
-/// A record as a JSON value, its keys in order.
-fn value<T: Serialize>(r: &T) -> Result<Value, Error> {
-    serde_json::to_value(r).map_err(|e| Error::Internal(e.to_string()))
-}
-
 /// The `/plan` scene: the plan in force as a line strip (`points` NED),
 /// and, with `touchdown`, a sphere at that point.
-fn plan_scene(t: f64, points: &[[f64; 3]], touchdown: Option<[f64; 3]>) -> Value {
-    let identity = json!({"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
-    let pts: Vec<Value> = points.iter().map(enu).collect();
-    let mut entities = vec![json!({
-        "timestamp": stamp(t), "frame_id": "world", "id": "plan", "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": false, "metadata": [], "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
-        "lines": [{"type": 0, "pose": identity, "thickness": 2.0, "scale_invariant": true, "points": pts,
-                   "color": {"r": 0.2, "g": 0.8, "b": 0.3, "a": 1.0}, "colors": [], "indices": []}],
-        "triangles": [], "texts": [], "models": []
-    })];
+fn plan_scene(t: f64, points: &[[f64; 3]], touchdown: Option<[f64; 3]>) -> SceneUpdate {
+    let mut plan = SceneEntity::new(t, "plan");
+    let green = Color::rgb(0.2, 0.8, 0.3);
+    plan.lines
+        .push(LineStrip::new(points.iter().map(enu).collect(), green));
+    let mut entities = vec![plan];
     if let Some(p) = touchdown {
-        entities.push(json!({
-            "timestamp": stamp(t), "frame_id": "world", "id": "touchdown", "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": false, "metadata": [], "arrows": [], "cubes": [], "cylinders": [],
-            "spheres": [{"pose": {"position": enu(&p), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-                         "size": {"x": 1.0, "y": 1.0, "z": 1.0}, "color": {"r": 1.0, "g": 0.3, "b": 0.1, "a": 1.0}}],
-            "lines": [], "triangles": [], "texts": [], "models": []
-        }));
+        let mut mark = SceneEntity::new(t, "touchdown");
+        let orange = Color::rgb(1.0, 0.3, 0.1);
+        mark.spheres.push(Sphere::at(&p, 1.0, orange));
+        entities.push(mark);
     }
-    json!({"deletions": [], "entities": entities})
+    SceneUpdate::of(entities)
 }
 
 /// The MCAP bytes of a simulation; `timing` logs the replans' solve times.
 pub fn sim_mcap_bytes(sim: &Simulation, timing: Timing) -> Result<Vec<u8>, Error> {
-    let mut w = writer()?;
+    let f = &sim.flight;
+    let mut w = writer(4 * f.samples.len() + 2 * f.replans.len())?;
     let ch = sim_channels(&mut w)?;
     write_samples(&mut w, &ch, sim)?;
     write_plans(&mut w, &ch, sim, timing)?;
@@ -325,8 +313,8 @@ fn write_samples(w: &mut Writer, ch: &[u16; 6], sim: &Simulation) -> Result<(), 
             time,
             &transform(s.t, "ugv", &[ugv_pos[0], ugv_pos[1], 0.0], ugv),
         )?;
-        message(w, ch[2], seq, time, &value(&SimStateRecord::of(s, sim))?)?;
-        message(w, ch[3], seq, time, &value(&SimWindRecord::of(s))?)?;
+        message(w, ch[2], seq, time, &SimStateRecord::of(s, sim))?;
+        message(w, ch[3], seq, time, &SimWindRecord::of(s))?;
     }
     Ok(())
 }
@@ -349,7 +337,7 @@ fn write_plans(
         .enumerate()
     {
         let rep = &r.report;
-        message(w, ch[5], i as u32, ns(rep.time), &value(&rec)?)?;
+        message(w, ch[5], i as u32, ns(rep.time), &rec)?;
         if rep.used {
             message(
                 w,

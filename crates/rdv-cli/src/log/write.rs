@@ -2,6 +2,9 @@
 //! transform pair and one state record per knot, one message per
 //! iteration, the run's metadata and the scenario file.
 
+use super::foxglove::{
+    attitude, enu, ns, transform, Color, KeyValue, LineStrip, SceneEntity, SceneUpdate, Sphere,
+};
 use super::schema::{
     solver_schema, state_schema, FRAME_TRANSFORM_SCHEMA, SCENE_UPDATE_SCHEMA, TOPICS,
 };
@@ -10,7 +13,7 @@ use crate::files::write_atomic;
 use crate::record::StateRecord;
 use crate::solve::Solution;
 use crate::summary::{Summary, Timing};
-use serde_json::{json, Value};
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
@@ -22,36 +25,6 @@ pub(super) fn mcap_error(e: mcap::McapError) -> Error {
     Error::Internal(format!("MCAP: {e}"))
 }
 
-pub(super) fn ns(t: f64) -> u64 {
-    (t * 1e9).round().max(0.0) as u64
-}
-
-pub(super) fn stamp(t: f64) -> Value {
-    let n = ns(t);
-    json!({ "sec": n / 1_000_000_000, "nsec": n % 1_000_000_000 })
-}
-
-/// ENU point from NED.
-pub(super) fn enu(p: &[f64; 3]) -> Value {
-    json!({ "x": p[1], "y": p[0], "z": -p[2] })
-}
-
-/// Quaternion of a forward-left-up body in ENU from NED heading, flight
-/// path angle (nose up positive) and roll (right wing down positive).
-pub(super) fn attitude(heading: f64, flight_path: f64, roll: f64) -> Value {
-    let yaw = std::f64::consts::FRAC_PI_2 - heading;
-    let (cy, sy) = ((0.5 * yaw).cos(), (0.5 * yaw).sin());
-    let (cp, sp) = ((-0.5 * flight_path).cos(), (-0.5 * flight_path).sin());
-    let (cr, sr) = ((0.5 * roll).cos(), (0.5 * roll).sin());
-    // q = q_z(yaw) q_y(pitch) q_x(roll)
-    json!({
-        "x": cy * cp * sr - sy * sp * cr,
-        "y": cy * sp * cr + sy * cp * sr,
-        "z": sy * cp * cr - cy * sp * sr,
-        "w": cy * cp * cr + sy * sp * sr,
-    })
-}
-
 /// The channels of a log, by topic.
 struct Channels {
     uav: u16,
@@ -61,13 +34,22 @@ struct Channels {
     solver: u16,
 }
 
-/// A new MCAP writer into memory: zstd chunks, no profile, library `rdv`.
-pub(super) fn writer() -> Result<Writer, Error> {
+/// A new MCAP writer into memory for about `messages` messages: zstd
+/// chunks (level 1, single-threaded), no profile, library `rdv`.
+pub(super) fn writer(messages: usize) -> Result<Writer, Error> {
+    // room for the compressed messages (about 50 bytes each) up front: a
+    // buffer grown by doubling copies the log several times over
+    let room = messages.saturating_mul(64).saturating_add(1 << 16);
     mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
+        // zstd level 1 on this thread: a third faster than the default
+        // (level 3 on worker threads) and no larger on these logs; one
+        // thread's output does not depend on the machine's core count
+        .compression_level(1)
+        .compression_threads(0)
         .profile("")
         .library("rdv")
-        .create(Cursor::new(Vec::new()))
+        .create(Cursor::new(Vec::with_capacity(room)))
         .map_err(mcap_error)
 }
 
@@ -129,13 +111,13 @@ fn channels(w: &mut Writer) -> Result<Channels, Error> {
     })
 }
 
-/// Writes one JSON message.
-pub(super) fn message(
+/// Writes one JSON message: `v` serialised straight to its bytes.
+pub(super) fn message<T: Serialize + ?Sized>(
     w: &mut Writer,
     channel: u16,
     sequence: u32,
     time: u64,
-    v: &Value,
+    v: &T,
 ) -> Result<(), Error> {
     let header = mcap::records::MessageHeader {
         channel_id: channel,
@@ -143,49 +125,35 @@ pub(super) fn message(
         log_time: time,
         publish_time: time,
     };
-    w.write_to_known_channel(&header, v.to_string().as_bytes())
+    let bytes = serde_json::to_vec(v).map_err(|e| Error::Internal(e.to_string()))?;
+    w.write_to_known_channel(&header, &bytes)
         .map_err(mcap_error)
 }
 
 /// The scene: both paths as line strips and the rendezvous point.
-fn scene(sol: &Solution, records: &[StateRecord]) -> Value {
-    let identity = json!({"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
-    let line = |pts: Vec<Value>, rgba: [f64; 4]| {
-        json!({
-            "type": 0, "pose": identity, "thickness": 2.0, "scale_invariant": true, "points": pts,
-            "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]}, "colors": [], "indices": []
-        })
-    };
+fn scene(sol: &Solution, records: &[StateRecord]) -> SceneUpdate {
     let uav = records.iter().map(|r| enu(&r.uav_position())).collect();
     let ugv = records.iter().map(|r| enu(&r.ugv_position())).collect();
-    let mut spheres = Vec::new();
+    let mut entity = SceneEntity::new(0.0, "paths");
+    entity.metadata.push(KeyValue {
+        key: "scenario".to_string(),
+        value: sol.scenario.name.clone(),
+    });
     if let Some(r) = sol.rendezvous {
         let t_r = sol.problem.descent.spec.t_m + r.time;
         let k = ((t_r / sol.problem.dt).round() as usize).min(records.len().saturating_sub(1));
         if let Some(rec) = records.get(k) {
-            spheres.push(json!({
-                "pose": {"position": enu(&rec.ugv_position()), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-                "size": {"x": 3.0, "y": 3.0, "z": 3.0},
-                "color": {"r": 1.0, "g": 0.8, "b": 0.0, "a": 1.0}
-            }));
+            let gold = Color::rgb(1.0, 0.8, 0.0);
+            entity
+                .spheres
+                .push(Sphere::at(&rec.ugv_position(), 3.0, gold));
         }
     }
-    let entity = json!({
-        "timestamp": stamp(0.0), "frame_id": "world", "id": "paths", "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": false, "metadata": [{"key": "scenario", "value": sol.scenario.name}],
-        "arrows": [], "cubes": [], "spheres": spheres, "cylinders": [],
-        "lines": [line(uav, [0.2, 0.5, 1.0, 1.0]), line(ugv, [0.9, 0.3, 0.2, 1.0])],
-        "triangles": [], "texts": [], "models": []
-    });
-    json!({"deletions": [], "entities": [entity]})
-}
-
-/// A vehicle's transform from the world frame at time `t` \[s\].
-pub(super) fn transform(t: f64, child: &str, position: &[f64; 3], rotation: Value) -> Value {
-    json!({
-        "timestamp": stamp(t), "parent_frame_id": "world", "child_frame_id": child,
-        "translation": enu(position), "rotation": rotation,
-    })
+    entity.lines = vec![
+        LineStrip::new(uav, Color::rgb(0.2, 0.5, 1.0)),
+        LineStrip::new(ugv, Color::rgb(0.9, 0.3, 0.2)),
+    ];
+    SceneUpdate::of(vec![entity])
 }
 
 /// Each knot's transforms and state record.
@@ -214,8 +182,7 @@ fn knots(
             time,
             &transform(r.t, "ugv", &r.ugv_position(), ugv),
         )?;
-        let state = serde_json::to_value(r).map_err(|e| Error::Internal(e.to_string()))?;
-        message(w, ch.state, seq, time, &state)?;
+        message(w, ch.state, seq, time, r)?;
     }
     Ok(())
 }
@@ -234,7 +201,7 @@ fn run_metadata(sol: &Solution) -> Result<BTreeMap<String, String>, Error> {
     #[cfg(feature = "certify")]
     if let Some(c) = &sol.certificate {
         // the certificate as made, less its own wall-clock time
-        let mut v = json!(c);
+        let mut v = serde_json::json!(c);
         if let Some(m) = v.as_object_mut() {
             m.remove("time_s");
         }
@@ -249,15 +216,14 @@ fn run_metadata(sol: &Solution) -> Result<BTreeMap<String, String>, Error> {
 
 /// The MCAP bytes of a solution.
 pub fn mcap_bytes(sol: &Solution) -> Result<Vec<u8>, Error> {
-    let mut w = writer()?;
-    let ch = channels(&mut w)?;
     let records = sol.records();
+    let mut w = writer(3 * records.len() + sol.log.len())?;
+    let ch = channels(&mut w)?;
     message(&mut w, ch.scene, 0, 0, &scene(sol, &records))?;
     knots(&mut w, &ch, sol, &records)?;
     for r in &sol.log {
-        let v = serde_json::to_value(r).map_err(|e| Error::Internal(e.to_string()))?;
         // solver iterations have no trajectory time: logged at 0, ordered by sequence
-        message(&mut w, ch.solver, r.iteration as u32, 0, &v)?;
+        message(&mut w, ch.solver, r.iteration as u32, 0, r)?;
     }
     let metadata = run_metadata(sol)?;
     w.write_metadata(&mcap::records::Metadata {
