@@ -3,20 +3,22 @@
 use crate::outputs::RunOutputs;
 use crate::progress::Progress;
 use rdv_cli::args::SolveArgs;
+use rdv_cli::budget::Budget;
 use rdv_cli::error::Error;
 use rdv_cli::files::Output;
 use rdv_cli::log::write_mcap;
 use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
 use rdv_cli::scenario_file::ScenarioFile;
-use rdv_cli::solve::{default_file_name, solve_scenario, Solution};
+use rdv_cli::solve::{build_problem, default_file_name, solve_scenario, Solution};
 use rdv_cli::summary::{converged, Summary, Timing};
 use rdv_cli::text::{offline_text, summary_text, Detail};
+use rdv_core::pronto::Status;
 use std::process::ExitCode;
 
 /// Runs `rdv solve`: every input and output checked before the solve.
 pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
-    // --max-time bounds the solve, the polish and the certificate together
-    let clock = std::time::Instant::now();
+    // --max-time bounds the solve, the polish, the certificate and the log
+    let budget = Budget::start(a.max_time);
     let caller = Caller::CommandLine;
     let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
@@ -29,13 +31,16 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
         a.summary_json.as_deref(),
     )?;
     let (out, summary_out) = (outputs.log, outputs.summary);
-    let overrides = Overrides {
+    let mut overrides = Overrides {
         dt: a.dt,
         max_iterations: a.max_iter,
         max_time: a.max_time,
         threads: Some(threads),
     };
     overrides.check(caller)?;
+    // the solver's share of the budget leaves the log its writing time
+    let knots = build_problem(&file, k, &overrides, caller)?.1.knots();
+    overrides.max_time = budget.solver_limit(knots);
     let offline = a.polish || a.certify;
     // fail before the solve if the tools are not built in
     #[cfg(not(feature = "certify"))]
@@ -49,11 +54,11 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
     let mut sol = sol?;
     let mut skipped = String::new();
     if offline {
-        let left = || {
-            a.max_time
-                .map_or(f64::INFINITY, |t| t - clock.elapsed().as_secs_f64())
-        };
+        let left = || budget.left_before_log(knots);
         skipped = polish_and_certify(&mut sol, a.polish, &left);
+    }
+    if sol.outcome.status == Status::TimeLimit {
+        skipped += &budget_text(&budget, knots);
     }
     write_mcap(&sol, &out)?;
     let summary = Summary::of(&sol, Timing::Include);
@@ -80,6 +85,23 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
         out!("{report}");
     }
     Ok(crate::finished(converged(&sol.outcome.status)))
+}
+
+/// How the `--max-time` budget was shared, for a solve it stopped.
+fn budget_text(budget: &Budget, knots: usize) -> String {
+    let (Some(total), Some(solver)) = (budget.total(), budget.solver_limit(knots)) else {
+        return String::new();
+    };
+    let log = Budget::log_write_time(knots);
+    if log >= total {
+        format!(
+            "budget     --max-time {total} s is less than the {log:.1} s the log of {knots} knots is predicted to take to write: the solve stopped after its first search direction\n"
+        )
+    } else {
+        format!(
+            "budget     --max-time {total} s: {solver:.2} s for the solve, {log:.2} s kept for writing the log of {knots} knots\n"
+        )
+    }
 }
 
 /// Polishes (with `polish`) and certifies a solution within the time
