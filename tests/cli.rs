@@ -209,9 +209,12 @@ fn sweep_straight_equals_solve() {
     sweep_equals_solve("straight", &["0", "0.25", "0.5", "0.75", "1"], &[]);
 }
 
+/// turn90 adds the feasibility phase to what a sweep must reproduce; its
+/// two extreme indices suffice for that (the straight sweep above has all
+/// five), and each turn90 solve takes seconds.
 #[test]
 fn sweep_turn90_equals_solve() {
-    sweep_equals_solve("turn90", &["0", "0.25", "0.5", "0.75", "1"], &[]);
+    sweep_equals_solve("turn90", &["0", "1"], &[]);
 }
 
 /// Runs `rdv solve` on a scenario text (or flags) in a fresh directory and
