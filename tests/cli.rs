@@ -630,3 +630,54 @@ fn sweep_writes_its_csv_into_the_log_directory_it_creates() {
     );
     assert!(dir.path().join("runs/straight_k0.50.mcap").is_file());
 }
+
+/// A solve that diverges (an 11 m/s tailwind along the course: the start's
+/// airspeed is 7 m/s) exits 3 and reports no number computed from the
+/// diverged states: no rendezvous, no dynamics gap, the time the
+/// non-finite numbers start; and `certify` on its log does not find it
+/// feasible. Before, it reported a landing with `e_v = -9e153 m/s` and a
+/// dynamics gap of 0.
+#[test]
+fn a_diverged_solve_reports_nothing_computed_from_its_states() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = straight_with("north_m_s = -4.33", "north_m_s = 7.7782").replacen(
+        "east_m_s = 2.5",
+        "east_m_s = 7.7782",
+        1,
+    );
+    let (file, log) = (dir.path().join("tail.toml"), dir.path().join("tail.mcap"));
+    std::fs::write(&file, text).unwrap();
+    let out = rdv()
+        .args([
+            "solve",
+            "--quiet",
+            "--threads",
+            "1",
+            "--summary-json",
+            "-",
+            "--scenario",
+        ])
+        .arg(&file)
+        .arg("--out")
+        .arg(&log)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(s["status"], "numerical_failure", "{s}");
+    assert!(s["dynamics_gap"].is_null(), "{s}");
+    assert!(s["rendezvous_time_s"].is_null(), "{s}");
+    assert!(s["errors_at_rendezvous"].is_null(), "{s}");
+    let from = s["non_finite_from_s"].as_f64().unwrap();
+    assert!(from > 0.0 && from < s["horizon_s"].as_f64().unwrap(), "{s}");
+    assert!(
+        stderr.contains(&format!(
+            "meeting    not computed: the trajectory has non-finite numbers from t = {from:.1} s"
+        )),
+        "{stderr}"
+    );
+    let out = rdv().arg("certify").arg(&log).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(4), "{text}");
+}

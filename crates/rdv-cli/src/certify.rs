@@ -246,11 +246,7 @@ pub fn certify_nlp(nlp: &Nlp, trajectory: &Trajectory, options: &CertifyOptions)
     let start = Instant::now();
     let values = nlp.values(trajectory);
     let mut reasons = Vec::new();
-    let dynamics_gap =
-        values.dynamics.iter().fold(
-            0.0f64,
-            |m, v| if v.is_nan() { f64::NAN } else { m.max(v.abs()) },
-        );
+    let dynamics_gap = rdv_core::solution::max_abs(values.dynamics.iter().copied());
     let (worst_violation, violations) = violations(nlp, trajectory, &values, options);
     // NaN gaps fail both tests
     let gap_ok = dynamics_gap <= options.feasibility_tolerance;

@@ -210,12 +210,27 @@ impl Solution {
         self.outcome.cost
     }
 
-    /// The constraint report, rendezvous and dynamics gap of the trajectory held.
+    /// The constraint report, rendezvous and dynamics gap of the trajectory
+    /// held. A trajectory with a non-finite number has neither rendezvous
+    /// nor gap: what it would give is computed from a diverged solve.
     pub(crate) fn assess(&mut self) {
         let knots = self.trajectory().knots();
         self.report = ConstraintReport::new(&self.problem, &knots);
-        self.rendezvous = rendezvous(&self.problem, &knots);
-        self.dynamics_gap = dynamics_gap(&self.problem, &knots);
+        if self.first_non_finite().is_some() {
+            self.rendezvous = None;
+            self.dynamics_gap = f64::NAN;
+        } else {
+            self.rendezvous = rendezvous(&self.problem, &knots);
+            self.dynamics_gap = dynamics_gap(&self.problem, &knots);
+        }
+    }
+
+    /// The first knot whose state or input has a non-finite number.
+    pub fn first_non_finite(&self) -> Option<usize> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        (0..self.t.len()).find(|&k| {
+            !(self.x.get(k).is_some_and(|x| finite(x)) && self.u.get(k).is_some_and(|u| finite(u)))
+        })
     }
 
     /// The per-knot records of the trajectory held.

@@ -102,8 +102,14 @@ pub struct Summary {
     pub active_fraction: BTreeMap<String, f64>,
     /// Every violated constraint.
     pub violations: Vec<ViolationEntry>,
-    /// `max |x_{k+1} - F(x_k, u_k)|` of the trajectory.
+    /// `max |x_{k+1} - F(x_k, u_k)|` of the trajectory (`null` when it
+    /// has a non-finite number).
     pub dynamics_gap: Option<f64>,
+    /// The time of the first knot with a non-finite state or input \[s\];
+    /// absent when every number is finite. The rendezvous and the
+    /// dynamics gap are then `null`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub non_finite_from_s: Option<f64>,
     /// Time step \[s\].
     pub dt_s: f64,
     /// Knots.
@@ -190,6 +196,7 @@ impl Summary {
             active_fraction,
             violations,
             dynamics_gap: finite_or_null(sol.dynamics_gap),
+            non_finite_from_s: sol.first_non_finite().map(time),
             dt_s: sol.problem.dt,
             knots: sol.t.len(),
             workspace_bytes: sol.t.len() * Workspace::bytes_per_knot(),

@@ -39,7 +39,14 @@ impl SweepRow {
             cost: sol.outcome.cost,
             predicted_rendezvous_time: sol.problem.descent.rendezvous_time,
             rendezvous: sol.rendezvous,
-            worst_violation: worst.fold(f64::NEG_INFINITY, f64::max),
+            // a NaN stays (f64::max would drop it)
+            worst_violation: worst.fold(f64::NEG_INFINITY, |m, v| {
+                if m.is_nan() || v.is_nan() {
+                    f64::NAN
+                } else {
+                    m.max(v)
+                }
+            }),
             solve_time: sol.solve_time,
         }
     }

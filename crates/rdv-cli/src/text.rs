@@ -168,13 +168,21 @@ pub fn summary_text(s: &Summary, detail: Detail) -> String {
                 e.e_x_m, e.e_y_m, e.e_chi_deg, e.e_v_mps
             );
         }
-        _ => {
-            let _ = writeln!(
-                out,
-                "meeting    none: the UAV does not reach the UGV within the {:.1} s horizon",
-                s.horizon_s
-            );
-        }
+        _ => match s.non_finite_from_s {
+            Some(t) => {
+                let _ = writeln!(
+                    out,
+                    "meeting    not computed: the trajectory has non-finite numbers from t = {t:.1} s"
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "meeting    none: the UAV does not reach the UGV within the {:.1} s horizon",
+                    s.horizon_s
+                );
+            }
+        },
     }
     out.push_str(&limits_lines(s));
     match s.cost {

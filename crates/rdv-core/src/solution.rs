@@ -119,7 +119,12 @@ impl ConstraintReport {
                     continue;
                 }
                 st.applicable_knots += 1;
-                st.worst_scaled = st.worst_scaled.max(cj);
+                // a NaN stays: `f64::max` would drop it and pass the check
+                st.worst_scaled = if cj.is_nan() || st.worst_scaled.is_nan() {
+                    f64::NAN
+                } else {
+                    st.worst_scaled.max(cj)
+                };
                 if cj > -ACTIVE_THRESHOLD || cj.is_nan() {
                     st.active_knots += 1;
                 }
@@ -145,18 +150,29 @@ impl ConstraintReport {
     }
 }
 
-/// Largest dynamics gap `max_k |x_{k+1} - F(x_k, u_k)|` of a stored trajectory.
+/// Largest dynamics gap `max_k |x_{k+1} - F(x_k, u_k)|` of a stored
+/// trajectory; NaN if any gap is not a number (a trajectory with a
+/// non-finite state or input has no gap to report).
 pub fn dynamics_gap(problem: &Problem, knots: &[Knot]) -> f64 {
+    max_abs(knots.windows(2).flat_map(|w| {
+        let gap = match w {
+            [a, b] => b.plan.x - crate::rk4::step(&problem.model, &a.plan.x, &a.plan.u, problem.dt),
+            _ => crate::rk4::State::zeros(),
+        };
+        <[f64; NX]>::from(gap)
+    }))
+}
+
+/// `max |v|` over `values` (0 when empty), NaN as soon as one is NaN:
+/// `f64::max` drops a NaN, which would report a failed trajectory as a
+/// perfect one.
+pub fn max_abs(values: impl IntoIterator<Item = f64>) -> f64 {
     let mut worst = 0.0f64;
-    for w in knots.windows(2) {
-        if let [a, b] = w {
-            let f = crate::rk4::step(&problem.model, &a.plan.x, &a.plan.u, problem.dt);
-            let gap = (b.plan.x - f).amax();
-            if gap.is_nan() {
-                return f64::NAN;
-            }
-            worst = worst.max(gap);
+    for v in values {
+        if v.is_nan() {
+            return f64::NAN;
         }
+        worst = worst.max(v.abs());
     }
     worst
 }

@@ -403,3 +403,30 @@ fn an_environment_that_ends_the_sweep_early_is_a_numerical_failure() {
     assert_eq!(out.iterations, 0);
     assert!(dynamics_gap(&p, ws.knots()) < 1e-9);
 }
+
+/// One non-finite number anywhere in a trajectory makes its dynamics gap
+/// NaN and its constraint check fail: `f64::max` drops a NaN, and before,
+/// a trajectory that diverged part-way reported a gap of 0.
+#[test]
+fn a_non_finite_number_anywhere_fails_the_gap_and_the_constraints() {
+    use rdv_core::solution::max_abs;
+    assert_eq!(max_abs([1.0, -3.0, 2.0]), 3.0);
+    assert_eq!(max_abs([]), 0.0);
+    for at in 0..4 {
+        let mut v = [1.0, -3.0, 2.0, 0.5];
+        v[at] = f64::NAN;
+        assert!(max_abs(v).is_nan(), "NaN at {at}");
+    }
+    let (p, plan) = common::solve::straight_plan();
+    assert!(dynamics_gap(p, plan) < 1e-9);
+    assert!(ConstraintReport::new(p, plan).satisfied(1e-6));
+    for k in [1, plan.len() / 2, plan.len() - 2] {
+        let mut knots = plan.clone();
+        knots[k].plan.x[state::EV] = f64::NAN;
+        assert!(dynamics_gap(p, &knots).is_nan(), "NaN at knot {k}");
+        assert!(
+            !ConstraintReport::new(p, &knots).satisfied(1e-6),
+            "NaN at knot {k}"
+        );
+    }
+}
