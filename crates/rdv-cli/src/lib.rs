@@ -7,7 +7,8 @@
 //! [`sweep`], [`text`] -> [`log`] (write and read MCAP); [`files`] does
 //! every file's input and output (with [`temporary`] the files being
 //! written), [`error`] names what went wrong, [`args`] is the command
-//! line's grammar (clap) and [`budget`] a command's `--max-time`. Offline, with the default feature `certify`: a
+//! line's grammar (clap) and [`budget`] a command's `--max-time`.
+//! Offline, with the default feature `certify`: a
 //! solution's trajectory -> [`nlp`] (the hard-constrained problem) ->
 //! `polish` (SQP) and `certify` (KKT and inertia, with `inertia` the
 //! factorisation), `qp` the clarabel wrapper both use, and `offline` their

@@ -2,7 +2,7 @@
 //! table line and as CSV.
 
 use crate::solve::Solution;
-use rdv_core::solution::Rendezvous;
+use rdv_core::solution::{nan_max, Rendezvous};
 
 /// A sweep's result at one aggressiveness index.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,14 +39,7 @@ impl SweepRow {
             cost: sol.outcome.cost,
             predicted_rendezvous_time: sol.problem.descent.rendezvous_time,
             rendezvous: sol.rendezvous,
-            // a NaN stays (f64::max would drop it)
-            worst_violation: worst.fold(f64::NEG_INFINITY, |m, v| {
-                if m.is_nan() || v.is_nan() {
-                    f64::NAN
-                } else {
-                    m.max(v)
-                }
-            }),
+            worst_violation: worst.fold(f64::NEG_INFINITY, nan_max),
             solve_time: sol.solve_time,
         }
     }

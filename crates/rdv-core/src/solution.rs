@@ -120,11 +120,7 @@ impl ConstraintReport {
                 }
                 st.applicable_knots += 1;
                 // a NaN stays: `f64::max` would drop it and pass the check
-                st.worst_scaled = if cj.is_nan() || st.worst_scaled.is_nan() {
-                    f64::NAN
-                } else {
-                    st.worst_scaled.max(cj)
-                };
+                st.worst_scaled = nan_max(st.worst_scaled, cj);
                 if cj > -ACTIVE_THRESHOLD || cj.is_nan() {
                     st.active_knots += 1;
                 }
@@ -163,16 +159,17 @@ pub fn dynamics_gap(problem: &Problem, knots: &[Knot]) -> f64 {
     }))
 }
 
-/// `max |v|` over `values` (0 when empty), NaN as soon as one is NaN:
-/// `f64::max` drops a NaN, which would report a failed trajectory as a
-/// perfect one.
+/// `max |v|` over `values` (0 when empty), NaN as soon as one is NaN.
 pub fn max_abs(values: impl IntoIterator<Item = f64>) -> f64 {
-    let mut worst = 0.0f64;
-    for v in values {
-        if v.is_nan() {
-            return f64::NAN;
-        }
-        worst = worst.max(v.abs());
+    values.into_iter().map(f64::abs).fold(0.0, nan_max)
+}
+
+/// The larger of `a` and `b`, NaN if either is: `f64::max` drops a NaN,
+/// which would report a failed trajectory as a perfect one.
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
-    worst
 }
