@@ -30,6 +30,10 @@ pub enum Error {
     },
     /// Any other bad usage.
     Usage(String),
+    /// A simulated flight's first plan did not converge (its status named):
+    /// the onboard loop never engaged. Exit 3, as a solve that did not
+    /// converge.
+    NoFirstPlan(String),
     /// Not the user's fault.
     Internal(String),
     /// Standard output was closed by its reader (`rdv inspect F | head
@@ -70,12 +74,14 @@ impl Error {
         }
     }
 
-    /// Process exit code: 2 for bad input, 1 for internal errors and
+    /// Process exit code: 2 for bad input, 3 for a flight without a first
+    /// plan, 1 for internal errors and
     /// failed writes to standard output, 141 (128 + SIGPIPE) for a closed one.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Internal(_) | Error::Output(_) => 1,
             Error::ClosedOutput => 141,
+            Error::NoFirstPlan(_) => 3,
             _ => 2,
         }
     }
@@ -170,6 +176,12 @@ impl fmt::Display for Error {
             }
             Error::Io { path, message } => write!(f, "{path}: {message}"),
             Error::Usage(m) => write!(f, "{m}"),
+            Error::NoFirstPlan(status) => {
+                write!(
+                    f,
+                    "the first plan did not converge ({status}): the onboard loop did not engage"
+                )
+            }
             Error::Internal(m) => write!(f, "internal error: {m}"),
             Error::ClosedOutput => write!(f, "standard output was closed"),
             Error::Output(m) => write!(f, "cannot write to standard output: {m}"),

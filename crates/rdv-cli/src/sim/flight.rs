@@ -245,9 +245,7 @@ pub fn fly(
             |e| match e {
                 LoopError::Settings(e) => Error::from_core(e),
                 LoopError::Memory => Error::Internal("onboard loop memory".into()),
-                LoopError::FirstPlan(s) => {
-                    Error::Usage(format!("the first plan did not converge: {}", s.name()))
-                }
+                LoopError::FirstPlan(s) => Error::NoFirstPlan(s.name().to_string()),
             },
         )?;
     let first_path = path_of(problem, onboard.plan());
