@@ -30,6 +30,10 @@ pub enum Command {
     /// Fly the plan through turbulence, shear and gusts with the onboard
     /// loop (tracking, replanning, safety monitor) and log the flight to MCAP.
     Simulate(SimulateArgs),
+    /// Fly many seeded episodes with dispersed winds, turbulence, initial
+    /// states, UGV and sensors on all cores: landing success rates,
+    /// touchdown errors and the worst episodes.
+    Campaign(CampaignArgs),
     /// Verify an MCAP log written by rdv and print its summary and channels.
     Inspect(InspectArgs),
     /// Print a complete scenario file to start from.
@@ -255,6 +259,76 @@ pub struct SimulateArgs {
     /// Threads for the solver's per-knot work; 0: one per core.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = thread_count)]
     pub threads: i64,
+    /// Fly episode `--episode` of a campaign with these dispersions (and
+    /// `--campaign-seed`): the campaign's replay command.
+    #[arg(
+        long,
+        requires_all = ["campaign_seed", "episode"],
+        conflicts_with_all = ["kaggr", "seed", "turbulence", "w20", "replan_period", "replan_steps"]
+    )]
+    pub dispersions: Option<PathBuf>,
+    /// The campaign's seed (with `--dispersions`).
+    #[arg(long, requires = "dispersions", allow_hyphen_values = true, value_parser = seed)]
+    pub campaign_seed: Option<u64>,
+    /// The campaign's episode number (with `--dispersions`).
+    #[arg(long, requires = "dispersions", allow_hyphen_values = true, value_parser = seed)]
+    pub episode: Option<u64>,
+}
+
+/// `rdv campaign`
+#[derive(Args)]
+pub struct CampaignArgs {
+    /// Scenario file (TOML); default: the built-in straight-line scenario.
+    #[arg(long, conflicts_with = "resume")]
+    pub scenario: Option<PathBuf>,
+    /// Dispersion file (TOML, `[dispersions]`); default: the file
+    /// `--print-dispersions` writes for the scenario.
+    #[arg(long, conflicts_with = "resume")]
+    pub dispersions: Option<PathBuf>,
+    /// Print the complete default dispersion file for the scenario and exit.
+    #[arg(long, conflicts_with = "resume")]
+    pub print_dispersions: bool,
+    /// Episodes to fly (numbered from 0).
+    #[arg(long, default_value_t = 100, conflicts_with = "resume", allow_hyphen_values = true, value_parser = episodes)]
+    pub episodes: u64,
+    /// The campaign's seed: episode `i` depends on (seed, i) alone.
+    #[arg(long, default_value_t = 1, conflicts_with = "resume", allow_hyphen_values = true, value_parser = seed)]
+    pub seed: u64,
+    /// Episodes flown at once; 0: one per core. The results are the same
+    /// on any number.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = thread_count)]
+    pub jobs: i64,
+    /// The campaign's directory: its scenario, dispersions, manifest,
+    /// table, summary and kept logs; default `campaign_SCENARIO`.
+    #[arg(long, conflicts_with = "resume")]
+    pub out_dir: Option<PathBuf>,
+    /// The episode table (CSV); default `OUT_DIR/episodes.csv`.
+    #[arg(long, conflicts_with = "resume")]
+    pub csv: Option<PathBuf>,
+    /// Also write the summary JSON to FILE, or to standard output with `-`
+    /// (it is always written to `OUT_DIR/summary.json`).
+    #[arg(long)]
+    pub summary_json: Option<String>,
+    /// Which flights' MCAP logs to keep in `OUT_DIR/logs`: the ten worst
+    /// (flown again at the end), all, or none.
+    #[arg(long, default_value = "worst", value_parser = ["worst", "all", "none"], conflicts_with = "resume")]
+    pub keep_logs: String,
+    /// Resume the interrupted campaign in this directory: its finished
+    /// episodes are kept, the others flown.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// No progress on standard error.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A number of episodes: 1 to 10^9.
+fn episodes(s: &str) -> Result<u64, String> {
+    s.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|n| (1..=1_000_000_000).contains(n))
+        .ok_or_else(|| "allowed a whole number from 1 to 1000000000".to_string())
 }
 
 /// A whole number of at least 1 (an iteration or step count).

@@ -129,6 +129,16 @@ fn read_stdin(limit: u64, what: &str) -> Result<Vec<u8>, Error> {
         .ok_or_else(|| io_error(name, format!("over the {limit}-byte limit of a {what}")))
 }
 
+/// Most bytes of a campaign's episode table (about a million rows).
+pub const TABLE_LIMIT: u64 = 1 << 30;
+
+/// Reads a campaign's episode table (UTF-8, at most [`TABLE_LIMIT`]
+/// bytes, a regular file).
+pub fn read_table(path: &Path) -> Result<String, Error> {
+    let bytes = read_limited(path, TABLE_LIMIT, "episode table")?;
+    String::from_utf8(bytes).map_err(|e| io_error(path, format!("not UTF-8 text: {e}")))
+}
+
 /// Reads a log (at most [`log_limit`] bytes, a regular file).
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, Error> {
     read_limited(path, log_limit(), "log")

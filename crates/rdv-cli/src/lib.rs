@@ -8,6 +8,7 @@
 //! every file's input and output (with [`temporary`] the files being
 //! written), [`error`] names what went wrong, [`args`] is the command
 //! line's grammar (clap) and [`budget`] a command's `--max-time`.
+//! [`sim`] flies a plan in disturbances; [`campaign`] flies many.
 //! Offline, with the default feature `certify`: a
 //! solution's trajectory -> [`nlp`] (the hard-constrained problem) ->
 //! `polish` (SQP) and `certify` (KKT and inertia, with `inertia` the
@@ -16,6 +17,7 @@
 
 pub mod args;
 pub mod budget;
+pub mod campaign;
 #[cfg(feature = "certify")]
 pub mod certify;
 pub mod error;

@@ -114,7 +114,7 @@ pub struct SimSummary {
 }
 
 /// The value at fraction `q` of `sorted` (nearest rank).
-fn percentile(sorted: &[f64], q: f64) -> f64 {
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }

@@ -25,6 +25,7 @@ macro_rules! errln {
     ($($t:tt)*) => { rdv_cli::files::print_err(&(format!($($t)*) + "\n")) };
 }
 
+mod campaign;
 mod certify;
 mod inspect;
 mod outputs;
@@ -45,6 +46,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
         Command::Solve(a) => solve::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Campaign(a) => campaign::run(a),
         Command::Certify(a) => certify::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Scenario(a) => scenario::print(a),

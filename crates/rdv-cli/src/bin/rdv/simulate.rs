@@ -2,6 +2,8 @@
 
 use crate::outputs::RunOutputs;
 use rdv_cli::args::SimulateArgs;
+use rdv_cli::campaign::dispersions::Dispersions;
+use rdv_cli::campaign::episode::prepare;
 use rdv_cli::error::Error;
 use rdv_cli::files::Output;
 use rdv_cli::log::sim::write_sim_mcap;
@@ -17,14 +19,28 @@ use std::process::ExitCode;
 /// Runs `rdv simulate`: exit 0 landed or aborted (safe), 3 missed.
 pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     let caller = Caller::CommandLine;
-    let k = check_kaggr(a.kaggr, caller)?;
     let threads = check_threads(a.threads, caller)?;
     let (file, text) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
-    let default_name = format!(
-        "{}_k{}_sim.mcap",
-        rdv_cli::scenario_file::file_name_part(&file.name),
-        rdv_cli::solve::format_k(k)
-    );
+    let episode = match &a.dispersions {
+        Some(d) => Some(campaign_episode(&file, d, &a)?),
+        None => None,
+    };
+    let k = match &episode {
+        Some(e) => e.k_aggr,
+        None => check_kaggr(a.kaggr, caller)?,
+    };
+    let default_name = match &episode {
+        Some(e) => format!(
+            "{}_episode{}_sim.mcap",
+            rdv_cli::scenario_file::file_name_part(&file.name),
+            e.number
+        ),
+        None => format!(
+            "{}_k{}_sim.mcap",
+            rdv_cli::scenario_file::file_name_part(&file.name),
+            rdv_cli::solve::format_k(k)
+        ),
+    };
     let outputs = RunOutputs::check(
         a.out,
         default_name,
@@ -33,7 +49,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         a.summary_json.as_deref(),
     )?;
     let (out, summary_out) = (outputs.log, outputs.summary);
-    let overrides = SimOverrides {
+    let mut overrides = SimOverrides {
         turbulence: a.turbulence.as_deref().and_then(Level::from_name),
         w20: a.w20,
         shear: a.shear.as_deref().and_then(ShearKind::from_name),
@@ -49,6 +65,15 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         replan_period: a.replan_period,
         replan_deadline: a.replan_deadline,
         threads: Some(threads),
+    };
+    let (file, text) = match episode {
+        Some(e) => {
+            overrides.w20 = e.overrides.w20;
+            overrides.seed = e.overrides.seed;
+            let text = e.file.to_toml();
+            (e.file, text)
+        }
+        None => (file, text),
     };
     let sim = simulate(&file, &text, k, &overrides, caller)?;
     let timing = if a.log_timing {
@@ -74,4 +99,32 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         out!("{report}");
     }
     Ok(crate::finished(summary.outcome != "missed"))
+}
+
+/// A campaign's episode, as `--dispersions`, `--campaign-seed` and
+/// `--episode` name it.
+struct Episode {
+    number: u64,
+    file: ScenarioFile,
+    k_aggr: f64,
+    overrides: SimOverrides,
+}
+
+/// The scenario episode `--episode` of the campaign flew.
+fn campaign_episode(
+    base: &ScenarioFile,
+    path: &std::path::Path,
+    a: &SimulateArgs,
+) -> Result<Episode, Error> {
+    let text = rdv_cli::files::read_text(path)?;
+    let d = Dispersions::parse(&text, &path.display().to_string())?;
+    let number = a.episode.unwrap_or(0);
+    let draw = d.draw(a.campaign_seed.unwrap_or(0), number);
+    let (file, k_aggr, overrides, _) = prepare(base, &d, &draw);
+    Ok(Episode {
+        number,
+        file,
+        k_aggr,
+        overrides,
+    })
 }

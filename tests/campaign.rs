@@ -1,0 +1,207 @@
+//! End-to-end tests of `rdv campaign`: the same table on one and two jobs
+//! and after an interruption and `--resume`, the replay command flying an
+//! episode again to the last bit, and bad dispersion files refused with
+//! the key named. A short scenario (`t_m` = 10 s) keeps the flights cheap.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use common::run;
+use std::path::Path;
+
+/// The straight scenario with a 10 s cruise before the manoeuvre.
+fn short_scenario(dir: &Path) {
+    let text = rdv_cli::scenario_file::STRAIGHT_TOML
+        .replace("start_time_s = 50.0 ", "start_time_s = 10.0 ");
+    assert!(text.contains("start_time_s = 10.0"));
+    std::fs::write(dir.join("short.toml"), text).unwrap();
+}
+
+/// A table's rows without its wall-clock columns.
+fn rows_without_timing(path: &Path) -> Vec<Vec<String>> {
+    let timing = rdv_cli::campaign::episode::TIMING_COLUMNS;
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    r.records()
+        .map(|rec| {
+            rec.unwrap()
+                .iter()
+                .zip(&header)
+                .filter(|(_, h)| !timing.contains(&h.as_str()))
+                .map(|(c, _)| c.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+const EPISODES: &str = "20";
+
+#[test]
+fn one_job_two_jobs_and_a_resumed_run_give_the_same_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    short_scenario(d);
+    let base = [
+        "campaign",
+        "--scenario",
+        "short.toml",
+        "--episodes",
+        EPISODES,
+        "--seed",
+        "11",
+    ];
+    let with = |extra: &[&'static str]| [&base[..], extra].concat();
+    let (code, out, err) = run(
+        d,
+        &with(&["--jobs", "1", "--out-dir", "one", "--keep-logs", "none"]),
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("campaign        20 episodes of straight, seed 11"),
+        "{out}"
+    );
+    let (code, _, err) = run(d, &with(&["--jobs", "2", "--out-dir", "two"]));
+    assert_eq!(code, 0, "{err}");
+    let one = rows_without_timing(&d.join("one/episodes.csv"));
+    assert_eq!(one.len(), 20);
+    let episodes: Vec<&str> = one.iter().map(|r| r[0].as_str()).collect();
+    let expected: Vec<String> = (0..20).map(|i| i.to_string()).collect();
+    assert_eq!(episodes, expected, "in episode order");
+    assert_eq!(
+        one,
+        rows_without_timing(&d.join("two/episodes.csv")),
+        "jobs 1 and 2"
+    );
+    // --keep-logs worst: the ten worst episodes flown again (their rows
+    // checked to the bit) and logged
+    assert_eq!(common::files_in(&d.join("two/logs")).len(), 10);
+
+    // interrupted after a few rows, then resumed
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("rdv"))
+        .current_dir(d)
+        .args(with(&[
+            "--jobs",
+            "2",
+            "--out-dir",
+            "cut",
+            "--keep-logs",
+            "none",
+            "--quiet",
+        ]))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let table = d.join("cut/episodes.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&table).map_or(0, |t| t.lines().count()) < 5 {
+        assert!(start.elapsed().as_secs() < 300, "no rows appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let kept = rows_without_timing(&table).len();
+    assert!((4..20).contains(&kept), "{kept} rows kept");
+    assert!(!d.join("cut/summary.json").exists());
+    let (code, _, err) = run(
+        d,
+        &["campaign", "--scenario", "short.toml", "--out-dir", "cut"],
+    );
+    assert_eq!(code, 2, "a campaign is not started over another");
+    assert!(err.contains("resume it with --resume cut"), "{err}");
+    let (code, out, err) = run(d, &["campaign", "--resume", "cut", "--jobs", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("20 episodes"), "{out}");
+    assert_eq!(one, rows_without_timing(&table), "resumed: the same table");
+    let summary = |name: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(name).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        for k in ["replan_median_s", "replan_max_s"] {
+            v[k] = serde_json::Value::Null;
+        }
+        for w in v["worst"].as_array_mut().unwrap() {
+            w["replay"] = serde_json::Value::Null;
+        }
+        v
+    };
+    assert_eq!(summary("one"), summary("cut"), "the summary too");
+
+    // the worst episode's replay command flies it again to the last bit
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("two/summary.json")).unwrap())
+            .unwrap();
+    let replay = s["worst"][0]["replay"].as_str().unwrap();
+    let episode: usize = s["worst"][0]["episode"].as_u64().unwrap() as usize;
+    let mut args: Vec<&str> = replay.split(' ').skip(1).collect();
+    args.extend(["--out", "replay.mcap", "--summary-json", "-"]);
+    let (_, out, err) = run(d, &args);
+    let sim: serde_json::Value =
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {err}"));
+    let header: Vec<String> = csv::Reader::from_path(d.join("two/episodes.csv"))
+        .unwrap()
+        .headers()
+        .unwrap()
+        .iter()
+        .map(String::from)
+        .collect();
+    let row = &one[episode];
+    let cell = |name: &str| row[header.iter().position(|h| h == name).unwrap()].clone();
+    assert_eq!(sim["outcome"].as_str().unwrap(), cell("outcome"));
+    assert_eq!(
+        sim["simulation"]["seed"].as_u64().unwrap().to_string(),
+        cell("seed")
+    );
+    match sim["touchdown"]["e_x_m"].as_f64() {
+        Some(e_x) => assert_eq!(e_x.to_string(), cell("e_x_m")),
+        None => assert_eq!(cell("e_x_m"), ""),
+    }
+}
+
+#[test]
+fn bad_dispersion_files_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cases = [
+        (
+            "uav_height_error_m = { normal = { mean = 0.0, sd = -2.0 } }",
+            "dispersions.uav_height_error_m.normal.sd = -2",
+        ),
+        (
+            "k_aggr = { uniform = { lo = 1.0, hi = 0.0 } }",
+            "dispersions.k_aggr: uniform lo = 1 > hi = 0",
+        ),
+        (
+            "k_aggr = { lognormal = { mu = 0.0 } }",
+            "unknown distribution `lognormal`",
+        ),
+        (
+            "wind_speed = { fixed = 3.0 }",
+            "unknown key dispersions.wind_speed",
+        ),
+    ];
+    for (i, (body, message)) in cases.iter().enumerate() {
+        let name = format!("bad{i}.toml");
+        std::fs::write(d.join(&name), format!("[dispersions]\n{body}\n")).unwrap();
+        let out_dir = format!("out{i}");
+        let (code, _, err) = run(
+            d,
+            &["campaign", "--dispersions", &name, "--out-dir", &out_dir],
+        );
+        assert_eq!(code, 2, "{body}: {err}");
+        assert!(err.contains(message), "{body}: {err}");
+        assert!(!d.join(&out_dir).exists(), "nothing written for {body}");
+    }
+    let (code, _, err) = run(d, &["campaign", "--resume", "nowhere"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("nowhere/campaign.toml"), "{err}");
+    // the printed default file is a valid dispersion file
+    let (code, out, _) = run(d, &["campaign", "--print-dispersions"]);
+    assert_eq!(code, 0);
+    assert!(rdv_cli::campaign::dispersions::Dispersions::parse(&out, "printed").is_ok());
+}
