@@ -447,6 +447,57 @@ fn simulate(
     Ok(NativeSimulation { inner })
 }
 
+/// The campaign of `seed` over scenario text `text` with dispersion
+/// text `dispersions` (`None`: the scenario's default dispersions): the
+/// episode table of `episodes` (CSV with its header, the CLI's `--csv`
+/// rows), flown on `jobs` threads (0: one per core) with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (text, dispersions, seed, episodes, jobs=0))]
+fn campaign_csv(
+    py: Python<'_>,
+    text: &str,
+    dispersions: Option<&str>,
+    seed: u64,
+    episodes: Vec<u64>,
+    jobs: i64,
+) -> PyResult<String> {
+    let file = ScenarioFile::parse(text, "scenario").map_err(to_py)?;
+    let dispersions_text = match dispersions {
+        Some(d) => d.to_string(),
+        None => rdv_cli::campaign::dispersions::default_text(&file),
+    };
+    let parsed =
+        rdv_cli::campaign::dispersions::Dispersions::parse(&dispersions_text, "dispersions")
+            .map_err(to_py)?;
+    let jobs = rdv_cli::campaign::jobs(check_threads(jobs, Caller::Python).map_err(to_py)?);
+    let campaign = rdv_cli::campaign::Campaign {
+        scenario: file,
+        scenario_text: text.to_string(),
+        dispersions: parsed,
+        dispersions_text,
+        seed,
+        episodes: episodes.iter().max().map_or(0, |m| m + 1),
+    };
+    py.detach(move || {
+        let rows = campaign.rows(&episodes, jobs)?;
+        rdv_cli::campaign::table::to_csv(&rows)
+    })
+    .map_err(to_py)
+}
+
+/// The 95 % Wilson score interval `(lo, hi)` of `k` successes in `n` trials.
+#[pyfunction]
+fn wilson(k: usize, n: usize) -> (f64, f64) {
+    rdv_cli::campaign::summary::wilson(k, n, rdv_cli::campaign::summary::Z95)
+}
+
+/// The complete default dispersion file for scenario text `text`.
+#[pyfunction]
+fn default_dispersions(text: &str) -> PyResult<String> {
+    let file = ScenarioFile::parse(text, "scenario").map_err(to_py)?;
+    Ok(rdv_cli::campaign::dispersions::default_text(&file))
+}
+
 /// The native module.
 #[pymodule]
 fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -457,6 +508,9 @@ fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeSolution>()?;
     m.add_class::<NativeSimulation>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(default_dispersions, m)?)?;
+    m.add_function(wrap_pyfunction!(wilson, m)?)?;
     m.add_function(wrap_pyfunction!(parse_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(read_scenario_text, m)?)?;

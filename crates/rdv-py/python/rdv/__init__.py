@@ -19,6 +19,7 @@ import numpy.typing as npt
 from . import _rdv
 from ._rdv import ScenarioError
 from .simulation import Simulation, simulate
+from .campaigns import campaign, default_dispersions, read_table
 
 #: A float64 numpy array.
 Array = npt.NDArray[np.float64]
@@ -31,6 +32,9 @@ __all__ = [
     "Simulation",
     "solve",
     "simulate",
+    "campaign",
+    "default_dispersions",
+    "read_table",
     "sweep",
     "read_mcap",
     "certify",

@@ -1,7 +1,7 @@
 """Type stubs of the native module (rdv._rdv)."""
 
 from os import PathLike
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 STATE_NAMES: List[str]
 INPUT_NAMES: List[str]
@@ -32,6 +32,15 @@ def simulate(
     replan_deadline: Optional[float] = None,
     threads: int = 1,
 ) -> NativeSimulation: ...
+def campaign_csv(
+    text: str,
+    dispersions: Optional[str],
+    seed: int,
+    episodes: List[int],
+    jobs: int = 0,
+) -> str: ...
+def default_dispersions(text: str) -> str: ...
+def wilson(k: int, n: int) -> Tuple[float, float]: ...
 def parse_scenario(text: str, origin: str) -> Dict[str, Any]: ...
 def builtin_scenario(name: str) -> str: ...
 def read_scenario_text(path: "PathLike[str] | str") -> str: ...

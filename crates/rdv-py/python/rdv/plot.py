@@ -171,3 +171,68 @@ def plot_simulation(sim: Simulation, title: str = "") -> Any:
 
 
 __all__ = ["plot_solution", "plot_sweep", "plot_path_3d", "plot_lateral", "plot_simulation"]
+
+
+def plot_campaign(
+    df: Any,
+    by: Optional[str] = None,
+    box: "tuple[float, float]" = (0.5, 0.5),
+    bins: int = 5,
+    title: str = "",
+) -> Any:
+    """A campaign's figure (``df`` from :func:`rdv.campaign` or
+    :func:`rdv.read_table`): the touchdowns in the UGV's frame (``e_x``
+    along its course, ``e_y`` across) with the touchdown box ``box`` =
+    (``e_x``, ``e_y``) tolerances in m drawn (the default ``[touchdown]``
+    ones); histograms of the position and speed errors; and, with ``by`` a
+    column (for example ``w20_m_s``), the landing rate against it with 95 %
+    Wilson intervals (``bins`` bins of equal count, or one per value when it
+    takes at most ``bins`` values)."""
+    from . import _rdv
+
+    plt = _plt()
+    panels = 4 if by else 3
+    fig, ax = plt.subplots(1, panels, figsize=(4.2 * panels, 4.0))
+    colours = {"landed": "tab:green", "aborted": "tab:orange", "missed": "tab:red"}
+    touched = df[df["e_x_m"].notna()]
+    for outcome, colour in colours.items():
+        t = touched[touched["outcome"] == outcome]
+        ax[0].scatter(t["e_y_m"], t["e_x_m"], s=8, color=colour, label=f"{outcome} ({len(t)})")
+    bx, by_ = box
+    ax[0].plot([-by_, by_, by_, -by_, -by_], [-bx, -bx, bx, bx, -bx], "k--", lw=1, label="touchdown box")
+    ax[0].set_xlabel("e_y: across the UGV's course [m]")
+    ax[0].set_ylabel("e_x: along the UGV's course [m]")
+    ax[0].set_aspect("equal", adjustable="datalim")
+    ax[0].legend(fontsize=7)
+    ax[1].hist(touched["position_error_m"], bins=30, color="tab:blue")
+    ax[1].set_xlabel("touchdown position error [m]")
+    ax[1].set_ylabel("episodes")
+    ax[2].hist(touched["e_v_m_s"], bins=30, color="tab:purple")
+    ax[2].set_xlabel("touchdown speed error e_v [m/s]")
+    if by:
+        values = df[by].to_numpy(dtype=float)
+        distinct = np.unique(values)
+        if len(distinct) <= bins:
+            groups = [values == v for v in distinct]
+            centres = list(distinct)
+        else:
+            edges = np.quantile(values, np.linspace(0.0, 1.0, bins + 1))
+            index = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, bins - 1)
+            groups = [index == i for i in range(bins)]
+            centres = [float(np.median(values[g])) if g.any() else np.nan for g in groups]
+        landed = (df["outcome"] == "landed").to_numpy()
+        rate, lo, hi = [], [], []
+        for g in groups:
+            n, k = int(g.sum()), int((landed & g).sum())
+            w_lo, w_hi = _rdv.wilson(k, n)
+            rate.append(k / n if n else np.nan)
+            lo.append(w_lo)
+            hi.append(w_hi)
+        r = np.array(rate)
+        ax[3].errorbar(centres, 100 * r, yerr=[100 * (r - np.array(lo)), 100 * (np.array(hi) - r)], fmt="o-", capsize=3)
+        ax[3].set_xlabel(by)
+        ax[3].set_ylabel("landed [%] (95 % Wilson interval)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
