@@ -193,7 +193,7 @@ fn start(a: &CampaignArgs) -> Result<Prepared, Error> {
     let manifest = Manifest {
         seed: a.seed,
         episodes: a.episodes,
-        csv: csv.display().to_string(),
+        csv: manifest_csv(&dir, &csv),
         keep_logs: keep,
     };
     let text = toml::to_string(&manifest).map_err(|e| Error::Internal(e.to_string()))?;
@@ -216,6 +216,28 @@ fn start(a: &CampaignArgs) -> Result<Prepared, Error> {
     })
 }
 
+/// The table's path as the manifest keeps it: relative to the campaign's
+/// directory when inside it, else absolute, so that `--resume` works from
+/// any working directory.
+fn manifest_csv(dir: &Path, csv: &Path) -> String {
+    if let Ok(inside) = csv.strip_prefix(dir) {
+        return inside.display().to_string();
+    }
+    let absolute = match (csv.parent(), csv.file_name()) {
+        (Some(parent), Some(name)) => std::fs::canonicalize(if parent.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            parent
+        })
+        .map(|p| p.join(name)),
+        _ => Err(std::io::Error::other("no file name")),
+    };
+    absolute
+        .unwrap_or_else(|_| csv.to_path_buf())
+        .display()
+        .to_string()
+}
+
 /// The interrupted campaign in `dir`, with its finished rows.
 fn resume(dir: &Path) -> Result<Prepared, Error> {
     let manifest_path = dir.join(MANIFEST);
@@ -228,7 +250,8 @@ fn resume(dir: &Path) -> Result<Prepared, Error> {
     let d_path = dir.join(DISPERSIONS);
     let dispersions_text = read_text(&d_path)?;
     let dispersions = Dispersions::parse(&dispersions_text, &d_path.display().to_string())?;
-    let csv = PathBuf::from(&manifest.csv);
+    // relative: to the campaign's directory
+    let csv = dir.join(&manifest.csv);
     let (rows, table) = Table::resume(&csv)?;
     if let Some(r) = rows.iter().find(|r| r.episode >= manifest.episodes) {
         return Err(Error::Usage(format!(
