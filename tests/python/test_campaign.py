@@ -82,6 +82,8 @@ def test_bad_dispersions_name_the_key():
         rdv.campaign(dispersions="[dispersions]\nk_aggr = { uniform = { lo = 1.0, hi = 0.0 } }\n", episodes=1)
     with pytest.raises(rdv.ScenarioError, match=r"unknown key dispersions\.gusty"):
         rdv.campaign(dispersions="[dispersions]\ngusty = { fixed = 1 }\n", episodes=1)
+    with pytest.raises(rdv.ScenarioError, match=r"jobs=-1 is outside the allowed range"):
+        rdv.campaign(episodes=1, jobs=-1)
     with pytest.raises(rdv.ScenarioError, match="episodes=0"):
         rdv.campaign(episodes=0)
     assert "[dispersions]" in rdv.default_dispersions()

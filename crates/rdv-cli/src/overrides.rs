@@ -32,6 +32,8 @@ pub enum Parameter {
     MaxTime,
     /// The solver's threads.
     Threads,
+    /// A campaign's episodes flown at once.
+    Jobs,
 }
 
 impl Caller {
@@ -44,16 +46,19 @@ impl Caller {
             (Caller::CommandLine, MaxIterations) => "--max-iter",
             (Caller::CommandLine, MaxTime) => "--max-time",
             (Caller::CommandLine, Threads) => "--threads",
+            (Caller::CommandLine, Jobs) => "--jobs",
             (Caller::Python, Kaggr) => "kaggr",
             (Caller::Python, Dt) => "dt",
             (Caller::Python, MaxIterations) => "max_iter",
             (Caller::Python, MaxTime) => "max_time",
             (Caller::Python, Threads) => "threads",
+            (Caller::Python, Jobs) => "jobs",
             (Caller::Log, Kaggr) => "the log's metadata has kaggr",
             (Caller::Log, Dt) => "the log's metadata has dt_s",
             (Caller::Log, MaxIterations) => "the log's metadata has max_iterations",
             (Caller::Log, MaxTime) => "the log's metadata has max_time_s",
             (Caller::Log, Threads) => "the log's metadata has threads",
+            (Caller::Log, Jobs) => "the log's metadata has jobs",
         }
     }
 
@@ -108,13 +113,20 @@ pub fn check_kaggr(k: f64, caller: Caller) -> Result<f64, Error> {
 /// Checks a requested thread count and returns it: 0 means one per
 /// available core.
 pub fn check_threads(threads: i64, caller: Caller) -> Result<usize, Error> {
-    match usize::try_from(threads) {
+    check_count(Parameter::Threads, threads, caller)
+}
+
+/// Checks a campaign's job count (episodes flown at once) and returns it:
+/// 0 means one per core, at most [`MAX_THREADS`].
+pub fn check_jobs(jobs: i64, caller: Caller) -> Result<usize, Error> {
+    check_count(Parameter::Jobs, jobs, caller)
+}
+
+/// A thread or job count `p` in `0..=MAX_THREADS` (0: one per core).
+fn check_count(p: Parameter, n: i64, caller: Caller) -> Result<usize, Error> {
+    match usize::try_from(n) {
         Ok(t) if t <= MAX_THREADS => Ok(t),
-        _ => Err(caller.error(
-            Parameter::Threads,
-            threads as f64,
-            "0 (one per core) to 256",
-        )),
+        _ => Err(caller.error(p, n as f64, "0 (one per core) to 256")),
     }
 }
 

@@ -37,15 +37,20 @@ impl core::fmt::Display for PoolError {
 
 impl std::error::Error for PoolError {}
 
+/// A thread count as asked for: `threads`, or with 0 one per available core.
+pub fn resolve_threads(threads: usize) -> usize {
+    if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    }
+}
+
 impl Pool {
     /// A pool for `threads` threads in all (0: one per available core): the
     /// calling thread and `threads - 1` workers.
     pub fn new(threads: usize) -> Result<Self, PoolError> {
-        let threads = if threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        } else {
-            threads
-        };
+        let threads = resolve_threads(threads);
         if threads <= 1 {
             return Ok(Self {
                 pool: None,

@@ -469,12 +469,12 @@ fn campaign_csv(
     let parsed =
         rdv_cli::campaign::dispersions::Dispersions::parse(&dispersions_text, "dispersions")
             .map_err(to_py)?;
-    let jobs = rdv_cli::campaign::jobs(check_threads(jobs, Caller::Python).map_err(to_py)?);
+    let jobs = rdv_cli::campaign::jobs(
+        rdv_cli::overrides::check_jobs(jobs, Caller::Python).map_err(to_py)?,
+    );
     let campaign = rdv_cli::campaign::Campaign {
         scenario: file,
-        scenario_text: text.to_string(),
         dispersions: parsed,
-        dispersions_text,
         seed,
         episodes: episodes.iter().max().map_or(0, |m| m + 1),
     };

@@ -21,6 +21,8 @@ pub enum Range {
     Any,
     /// `lo <= v <= hi`.
     Closed(f64, f64),
+    /// `v >= 0`.
+    NonNegative,
     /// `v > 0`.
     Positive,
     /// A whole number `>= 1`.
@@ -33,6 +35,7 @@ impl Range {
             && match self {
                 Range::Any => true,
                 Range::Closed(lo, hi) => (lo..=hi).contains(&v),
+                Range::NonNegative => v >= 0.0,
                 Range::Positive => v > 0.0,
                 Range::Count => v >= 1.0 && v.fract() == 0.0 && v <= 1e6,
             }
@@ -45,8 +48,8 @@ impl Range {
     fn words(self) -> String {
         match self {
             Range::Any => "a finite number".into(),
-            Range::Closed(lo, hi) if hi == f64::MAX => format!("a finite number >= {lo}"),
             Range::Closed(lo, hi) => format!("{lo} <= value <= {hi}"),
+            Range::NonNegative => "a finite number >= 0".into(),
             Range::Positive => "a finite number > 0".into(),
             Range::Count => "a whole number >= 1".into(),
         }
@@ -76,8 +79,6 @@ enum Preset {
     Fixed(f64),
     Normal(f64),
 }
-
-const POSITIVE_OR_ZERO: Range = Range::Closed(0.0, f64::MAX);
 
 /// Every key, in the table's column order. The order also fixes each
 /// key's random stream: append new keys at the end.
@@ -118,7 +119,7 @@ pub const KEYS: [Key; 26] = [
     key(
         "gust_amplitude_m_s",
         "amplitude of a 1-cosine gust [m/s] (0: none)",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Fixed(0.0),
     ),
     key(
@@ -136,7 +137,7 @@ pub const KEYS: [Key; 26] = [
     key(
         "gust_start_s",
         "when the gust begins [s]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Fixed(60.0),
     ),
     key(
@@ -178,43 +179,43 @@ pub const KEYS: [Key; 26] = [
     key(
         "ugv_lag_s",
         "the UGV's speed response lag [s]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(
         "ugv_accel_noise_m_s2",
         "the UGV's speed-tracking error: random acceleration [m/s^2]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(
         "position_noise_m",
         "position sensor noise, 1 sigma [m]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(
         "velocity_noise_m_s",
         "velocity sensor noise, 1 sigma [m/s]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(
         "roll_noise_deg",
         "roll sensor noise, 1 sigma [deg]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(
         "ugv_arc_noise_m",
         "UGV arc-length sensor noise, 1 sigma [m]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(
         "ugv_speed_noise_m_s",
         "UGV speed sensor noise, 1 sigma [m/s]",
-        POSITIVE_OR_ZERO,
+        Range::NonNegative,
         Preset::Scenario,
     ),
     key(

@@ -26,12 +26,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 pub struct Campaign {
     /// The scenario every episode disperses.
     pub scenario: ScenarioFile,
-    /// Its text.
-    pub scenario_text: String,
     /// The dispersions.
     pub dispersions: Dispersions,
-    /// Their text.
-    pub dispersions_text: String,
     /// The campaign's seed.
     pub seed: u64,
     /// Episodes `0..episodes`.
@@ -162,9 +158,5 @@ pub fn run(
 
 /// The number of threads for `jobs` (0: one per core).
 pub fn jobs(jobs: usize) -> usize {
-    if jobs == 0 {
-        std::thread::available_parallelism().map_or(1, usize::from)
-    } else {
-        jobs
-    }
+    rdv_core::parallel::resolve_threads(jobs)
 }

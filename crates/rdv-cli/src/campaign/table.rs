@@ -7,13 +7,12 @@
 use super::episode::{header, EpisodeRow};
 use crate::error::Error;
 use crate::files::write_atomic;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// An episode table being appended to.
 pub struct Table {
     path: PathBuf,
-    file: std::fs::File,
+    writer: csv::Writer<std::fs::File>,
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -101,18 +100,16 @@ impl Table {
             .map_err(|e| io(path, e))?;
         Ok(Self {
             path: path.to_path_buf(),
-            file,
+            writer: csv::Writer::from_writer(file),
         })
     }
 
-    /// Appends one row, flushed to the file.
+    /// Appends one row, flushed to the file (the writer's buffer holds
+    /// the row alone, so it goes out in one write).
     pub fn push(&mut self, row: &EpisodeRow) -> Result<(), Error> {
-        let text = to_csv(std::slice::from_ref(row))?;
-        // the row alone, in one write
-        let line = text.split_once('\n').map_or("", |(_, rest)| rest);
-        self.file
-            .write_all(line.as_bytes())
-            .and_then(|()| self.file.flush())
+        self.writer
+            .write_record(row.cells())
+            .and_then(|()| Ok(self.writer.flush()?))
             .map_err(|e| io(&self.path, e))
     }
 

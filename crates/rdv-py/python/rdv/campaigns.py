@@ -11,7 +11,7 @@ from __future__ import annotations
 import io
 import math
 import os
-from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Dict, Optional, Sequence, Union
 
 from . import _rdv
 
@@ -61,25 +61,15 @@ def read_table(text_or_path: "Union[str, os.PathLike[str]]") -> "pandas.DataFram
     options: Dict[str, Any] = {
         "dtype": {"episode": "int64", "seed": "uint64", **{c: "string" for c in _TEXT_COLUMNS}},
         "keep_default_na": False,
-        "na_values": {c: [""] for c in _numeric_columns(source)},
+        "na_values": [""],
     }
     # pandas 3 reads floats to the last bit by default (and deprecates the option)
     if int(pd.__version__.split(".")[0]) < 3:
         options["float_precision"] = "round_trip"
     df: "pandas.DataFrame" = pd.read_csv(source, **options)
     for c in _TEXT_COLUMNS:
-        df[c] = df[c].astype(object)
+        df[c] = df[c].fillna("").astype(object)
     return df
-
-
-def _numeric_columns(source: Any) -> List[str]:
-    """The header's columns but the text ones (read without moving ``source``)."""
-    if isinstance(source, io.StringIO):
-        header = source.getvalue().split("\n", 1)[0]
-    else:
-        with open(source, encoding="utf-8") as f:
-            header = f.readline()
-    return [c for c in header.strip().split(",") if c not in _TEXT_COLUMNS]
 
 
 def campaign_batch(

@@ -13,6 +13,7 @@ use rdv_cli::campaign::{
 use rdv_cli::error::Error;
 use rdv_cli::files::{read_text, write_atomic, Output};
 use rdv_cli::log::sim::write_sim_mcap;
+use rdv_cli::overrides::{check_jobs, Caller};
 use rdv_cli::scenario_file::{file_name_part, ScenarioFile};
 use rdv_cli::summary::Timing;
 use std::collections::BTreeSet;
@@ -34,7 +35,7 @@ struct Prepared {
 /// Runs `rdv campaign`: exit 0 when every episode has flown (whatever
 /// their outcomes: the table and summary say them), 2 on bad input.
 pub fn run(a: CampaignArgs) -> Result<ExitCode, Error> {
-    let jobs = jobs(check_jobs(a.jobs)?);
+    let jobs = jobs(check_jobs(a.jobs, Caller::CommandLine)?);
     if a.print_dispersions {
         let (file, _) = ScenarioFile::load_or_default(a.scenario.as_deref())?;
         out!("{}", default_text(&file));
@@ -110,20 +111,6 @@ pub fn run(a: CampaignArgs) -> Result<ExitCode, Error> {
         out!("{report}");
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// `--jobs` in 0..=256.
-fn check_jobs(j: i64) -> Result<usize, Error> {
-    usize::try_from(j)
-        .ok()
-        .filter(|j| *j <= rdv_cli::overrides::MAX_THREADS)
-        .ok_or_else(|| {
-            Error::input(
-                "--jobs",
-                j as f64,
-                "a whole number from 0 (one per core) to 256",
-            )
-        })
 }
 
 fn create_dir(d: &Path) -> Result<(), Error> {
@@ -202,9 +189,7 @@ fn start(a: &CampaignArgs) -> Result<Prepared, Error> {
     Ok(Prepared {
         campaign: Campaign {
             scenario,
-            scenario_text,
             dispersions,
-            dispersions_text,
             seed: a.seed,
             episodes: a.episodes,
         },
@@ -246,7 +231,7 @@ fn resume(dir: &Path) -> Result<Prepared, Error> {
         origin: manifest_path.display().to_string(),
         message: e.message().trim().to_string(),
     })?;
-    let (scenario, scenario_text) = ScenarioFile::load(&dir.join(SCENARIO))?;
+    let (scenario, _) = ScenarioFile::load(&dir.join(SCENARIO))?;
     let d_path = dir.join(DISPERSIONS);
     let dispersions_text = read_text(&d_path)?;
     let dispersions = Dispersions::parse(&dispersions_text, &d_path.display().to_string())?;
@@ -264,9 +249,7 @@ fn resume(dir: &Path) -> Result<Prepared, Error> {
     Ok(Prepared {
         campaign: Campaign {
             scenario,
-            scenario_text,
             dispersions,
-            dispersions_text,
             seed: manifest.seed,
             episodes: manifest.episodes,
         },
