@@ -254,7 +254,7 @@ fn missing_parts_and_wrong_counts_are_named() {
     refused(
         dir.path(),
         &rewrite(&c, &no_metadata),
-        "no rdv.run or rdv.simulate metadata",
+        "no rdv.run, rdv.simulate or rdv.companion metadata",
     );
     let no_messages = Edit {
         message: Some(|_, _| None),

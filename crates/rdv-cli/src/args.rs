@@ -34,6 +34,9 @@ pub enum Command {
     /// states, UGV and sensors on all cores: landing success rates,
     /// touchdown errors and the worst episodes.
     Campaign(CampaignArgs),
+    /// Run on a companion computer: read both vehicles' MAVLink telemetry,
+    /// plan, replan and stream setpoints to the UAV's autopilot and the UGV.
+    Companion(CompanionArgs),
     /// Verify an MCAP log written by rdv and print its summary and channels.
     Inspect(InspectArgs),
     /// Print a complete scenario file to start from.
@@ -273,6 +276,58 @@ pub struct SimulateArgs {
     /// The campaign's episode number (with `--dispersions`).
     #[arg(long, requires = "dispersions", allow_hyphen_values = true, value_parser = seed)]
     pub episode: Option<u64>,
+}
+
+/// `rdv companion`
+#[derive(Args)]
+pub struct CompanionArgs {
+    /// MAVLink address: `udpin:0.0.0.0:14540` (listen; replies go to the
+    /// last sender), `udpout:HOST:PORT`, `tcpout:HOST:PORT`,
+    /// `serial:/dev/ttyAMA0:921600`.
+    #[arg(long)]
+    pub mavlink: String,
+    /// Scenario file (TOML); default: the built-in straight-line scenario.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Aggressiveness index in [0, 1].
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        allow_negative_numbers = true,
+        allow_hyphen_values = true
+    )]
+    pub kaggr: f64,
+    /// The UAV's MAVLink system id (rdv sends as its component 191).
+    #[arg(long, default_value_t = 1)]
+    pub uav_sysid: u8,
+    /// The UGV's MAVLink system id.
+    #[arg(long, default_value_t = 2)]
+    pub ugv_sysid: u8,
+    /// Setpoint rate in Hz (10 to 50).
+    #[arg(
+        long,
+        default_value_t = 20.0,
+        allow_negative_numbers = true,
+        allow_hyphen_values = true
+    )]
+    pub rate: f64,
+    /// Time between replans in seconds (a whole number of the grid's steps).
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true)]
+    pub replan_period: Option<f64>,
+    /// Newton steps of a real-time replan.
+    #[arg(long, allow_hyphen_values = true, value_parser = at_least_one)]
+    pub replan_steps: Option<usize>,
+    /// Telemetry older than this many seconds aborts the landing (go-around).
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        allow_negative_numbers = true,
+        allow_hyphen_values = true
+    )]
+    pub telemetry_timeout: f64,
+    /// MCAP log, written when the companion stops (also on SIGINT/SIGTERM).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
 }
 
 /// `rdv campaign`

@@ -20,6 +20,7 @@ pub mod budget;
 pub mod campaign;
 #[cfg(feature = "certify")]
 pub mod certify;
+pub mod companion;
 pub mod error;
 pub mod files;
 #[cfg(feature = "certify")]

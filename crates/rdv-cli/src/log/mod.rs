@@ -22,6 +22,7 @@
 //! attachment. Log times are the trajectory's own times, so identical runs
 //! give identical files.
 
+pub mod companion;
 pub mod container;
 pub mod foxglove;
 pub mod guard;

@@ -1,8 +1,9 @@
-//! Opening an rdv log of either kind, verified ([`open`], [`verify_bytes`]):
+//! Opening an rdv log of any kind, verified ([`open`], [`verify_bytes`]):
 //! the MCAP container first ([`Container::parse`]), then what the log's
-//! kind requires ([`solve_log`], [`sim_log`]). `rdv inspect`, `rdv
+//! kind requires ([`solve_log`], [`sim_log`], [`companion_log`]). `rdv inspect`, `rdv
 //! certify` and Python's `read_mcap` read every log through here.
 
+use super::companion::{companion_log, CompanionLogContents};
 use super::container::Container;
 use super::read::{solve_log, LogContents};
 use super::sim_read::{sim_log, SimLogContents};
@@ -17,6 +18,8 @@ pub enum LogKind {
     Solve,
     /// A simulated flight (`rdv simulate`: metadata `rdv.simulate`).
     Simulation,
+    /// A companion's flight (`rdv companion`: metadata `rdv.companion`).
+    Companion,
 }
 
 impl LogKind {
@@ -26,10 +29,11 @@ impl LogKind {
             match name.as_str() {
                 "rdv.run" => return Ok(LogKind::Solve),
                 "rdv.simulate" => return Ok(LogKind::Simulation),
+                "rdv.companion" => return Ok(LogKind::Companion),
                 _ => {}
             }
         }
-        Err("no rdv.run or rdv.simulate metadata: not written by rdv".into())
+        Err("no rdv.run, rdv.simulate or rdv.companion metadata: not written by rdv".into())
     }
 }
 
@@ -40,6 +44,8 @@ pub enum Log {
     Solve(Box<LogContents>),
     /// A simulated flight's log.
     Simulation(Box<SimLogContents>),
+    /// A companion's log.
+    Companion(Box<CompanionLogContents>),
 }
 
 /// Verifies the bytes of a log; the error names the first defect.
@@ -48,6 +54,7 @@ pub fn verify_bytes(bytes: &[u8]) -> Result<Log, String> {
     match LogKind::of(&c)? {
         LogKind::Solve => solve_log(&c).map(|l| Log::Solve(Box::new(l))),
         LogKind::Simulation => sim_log(&c).map(|l| Log::Simulation(Box::new(l))),
+        LogKind::Companion => companion_log(&c).map(|l| Log::Companion(Box::new(l))),
     }
 }
 

@@ -57,7 +57,11 @@ pub fn read_mcap(path: &Path) -> Result<LogContents, Error> {
     match open(path)? {
         Log::Solve(log) => Ok(*log),
         Log::Simulation(_) => Err(Error::Usage(format!(
-            "{}: a simulated flight's log, not a solve's (rdv inspect reads both)",
+            "{}: a simulated flight's log, not a solve's (rdv inspect reads every kind)",
+            path.display()
+        ))),
+        Log::Companion(_) => Err(Error::Usage(format!(
+            "{}: a companion's log, not a solve's (rdv inspect reads every kind)",
             path.display()
         ))),
     }

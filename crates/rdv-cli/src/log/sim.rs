@@ -227,7 +227,7 @@ pub fn flown_plans(sim: &Simulation) -> Vec<(f64, &[[f64; 3]])> {
 
 /// The `/plan` scene: the plan in force as a line strip (`points` NED),
 /// and, with `touchdown`, a sphere at that point.
-fn plan_scene(t: f64, points: &[[f64; 3]], touchdown: Option<[f64; 3]>) -> SceneUpdate {
+pub(crate) fn plan_scene(t: f64, points: &[[f64; 3]], touchdown: Option<[f64; 3]>) -> SceneUpdate {
     let mut plan = SceneEntity::new(t, "plan");
     let green = Color::rgb(0.2, 0.8, 0.3);
     plan.lines

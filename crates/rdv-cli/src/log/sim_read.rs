@@ -30,7 +30,11 @@ pub fn read_sim_mcap(path: &Path) -> Result<SimLogContents, Error> {
     match open(path)? {
         Log::Simulation(log) => Ok(*log),
         Log::Solve(_) => Err(Error::Usage(format!(
-            "{}: a solve's log, not a simulated flight's (rdv inspect reads both)",
+            "{}: a solve's log, not a simulated flight's (rdv inspect reads every kind)",
+            path.display()
+        ))),
+        Log::Companion(_) => Err(Error::Usage(format!(
+            "{}: a companion's log, not a simulated flight's (rdv inspect reads every kind)",
             path.display()
         ))),
     }

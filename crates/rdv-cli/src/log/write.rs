@@ -19,9 +19,9 @@ use std::io::Cursor;
 use std::path::Path;
 
 /// An MCAP writer into memory.
-pub(super) type Writer = mcap::Writer<Cursor<Vec<u8>>>;
+pub(crate) type Writer = mcap::Writer<Cursor<Vec<u8>>>;
 
-pub(super) fn mcap_error(e: mcap::McapError) -> Error {
+pub(crate) fn mcap_error(e: mcap::McapError) -> Error {
     Error::Internal(format!("MCAP: {e}"))
 }
 
@@ -36,7 +36,7 @@ struct Channels {
 
 /// A new MCAP writer into memory for about `messages` messages: zstd
 /// chunks (level 1, single-threaded), no profile, library `rdv`.
-pub(super) fn writer(messages: usize) -> Result<Writer, Error> {
+pub(crate) fn writer(messages: usize) -> Result<Writer, Error> {
     // room for the compressed messages (about 50 bytes each) up front: a
     // buffer grown by doubling copies the log several times over
     let room = messages.saturating_mul(64).saturating_add(1 << 16);
@@ -54,7 +54,7 @@ pub(super) fn writer(messages: usize) -> Result<Writer, Error> {
 }
 
 /// Attaches TOML text (a scenario file) under `name`, at log time 0.
-pub(super) fn attach_toml(w: &mut Writer, name: &str, text: &str) -> Result<(), Error> {
+pub(crate) fn attach_toml(w: &mut Writer, name: &str, text: &str) -> Result<(), Error> {
     w.attach(&mcap::Attachment {
         log_time: 0,
         create_time: 0,
@@ -66,7 +66,7 @@ pub(super) fn attach_toml(w: &mut Writer, name: &str, text: &str) -> Result<(), 
 }
 
 /// Adds Foxglove's two schemas: `(FrameTransform, SceneUpdate)` ids.
-pub(super) fn foxglove_schemas(w: &mut Writer) -> Result<(u16, u16), Error> {
+pub(crate) fn foxglove_schemas(w: &mut Writer) -> Result<(u16, u16), Error> {
     let tf = w
         .add_schema(
             "foxglove.FrameTransform",
@@ -112,7 +112,7 @@ fn channels(w: &mut Writer) -> Result<Channels, Error> {
 }
 
 /// Writes one JSON message: `v` serialised straight to its bytes.
-pub(super) fn message<T: Serialize + ?Sized>(
+pub(crate) fn message<T: Serialize + ?Sized>(
     w: &mut Writer,
     channel: u16,
     sequence: u32,

@@ -1,4 +1,5 @@
-//! `rdv inspect`: read and verify a log (a solve's or a simulation's),
+//! `rdv inspect`: read and verify a log (a solve's, a simulation's or a
+//! companion's),
 //! print a verdict, its summary and channels, and optionally write its
 //! scenario out.
 
@@ -10,6 +11,9 @@ use rdv_cli::log::{open, Log};
 use rdv_cli::text::{count, summary_text, Detail};
 use std::collections::BTreeMap;
 use std::process::ExitCode;
+
+/// The kind's name of a companion's log.
+const COMPANION_KIND: &str = "a companion flight's log";
 
 /// What a log holds, for printing.
 struct Inspected {
@@ -53,6 +57,15 @@ pub fn run(a: InspectArgs) -> Result<ExitCode, Error> {
             counts: log.counts,
             schemas: log.schemas,
             scenario: log.scenario_in_effect,
+        },
+        Log::Companion(log) => Inspected {
+            kind: COMPANION_KIND,
+            text: String::new(),
+            summary: log.summary,
+            attachments: vec![("scenario.toml", log.scenario_text.len())],
+            counts: log.counts,
+            schemas: log.schemas,
+            scenario: log.scenario_text,
         },
     };
     if a.verify {
@@ -102,9 +115,13 @@ fn print_log(a: &InspectArgs, log: &Inspected) -> Result<(), Error> {
     for (name, len) in &log.attachments {
         outln!("attachment {name}: {}", count(*len, "byte"));
     }
-    outln!(
-        "summary    as stored (wall-clock times and threads are not: the same inputs give the same file)"
-    );
+    if log.kind == COMPANION_KIND {
+        outln!("summary    as stored (a real-time flight: its times are the companion's clock)");
+    } else {
+        outln!(
+            "summary    as stored (wall-clock times and threads are not: the same inputs give the same file)"
+        );
+    }
     outln!(
         "{}",
         serde_json::to_string_pretty(&log.summary).unwrap_or_default()

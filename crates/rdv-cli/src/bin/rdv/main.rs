@@ -27,6 +27,7 @@ macro_rules! errln {
 
 mod campaign;
 mod certify;
+mod companion;
 mod inspect;
 mod outputs;
 mod progress;
@@ -47,6 +48,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
         Command::Sweep(a) => sweep::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Campaign(a) => campaign::run(a),
+        Command::Companion(a) => companion::run(a),
         Command::Certify(a) => certify::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Scenario(a) => scenario::print(a),
@@ -81,9 +83,6 @@ fn usage_message(e: &clap::Error) -> String {
 }
 
 fn main() -> ExitCode {
-    if let Err(e) = rdv_cli::temporary::remove_on_signals() {
-        errln!("rdv: warning: no signal handler ({e}): a kill may leave a temporary file");
-    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) if !e.use_stderr() => {
@@ -96,6 +95,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // the companion stops cleanly on a signal itself (last STATUSTEXT,
+    // log written); every other command removes its temporaries and exits
+    if !matches!(cli.command, Command::Companion(_)) {
+        if let Err(e) = rdv_cli::temporary::remove_on_signals() {
+            errln!("rdv: warning: no signal handler ({e}): a kill may leave a temporary file");
+        }
+    }
     match run(cli) {
         Ok(code) => code,
         // a closed pipe ends the command quietly, as SIGPIPE would
