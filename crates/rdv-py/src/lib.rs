@@ -7,6 +7,8 @@
 //! from their serde form.
 #![allow(unsafe_code)] // pyo3's macros expand to FFI glue
 
+mod vehicles;
+
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -507,6 +509,7 @@ fn _rdv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONSTRAINT_NAMES", CONSTRAINTS.map(|c| c.name).to_vec())?;
     m.add_class::<NativeSolution>()?;
     m.add_class::<NativeSimulation>()?;
+    m.add_class::<vehicles::NativeVehicles>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(campaign_csv, m)?)?;
     m.add_function(wrap_pyfunction!(default_dispersions, m)?)?;

@@ -15,6 +15,7 @@ pub mod flight;
 pub mod sensors;
 pub mod summary;
 pub mod truth;
+pub mod vehicles;
 pub mod wind;
 
 use crate::error::Error;

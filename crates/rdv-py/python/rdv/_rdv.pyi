@@ -1,7 +1,7 @@
 """Type stubs of the native module (rdv._rdv)."""
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Sequence, Any, Dict, List, Optional, Tuple
 
 STATE_NAMES: List[str]
 INPUT_NAMES: List[str]
@@ -18,6 +18,12 @@ class NativeSolution:
 class NativeSimulation:
     def data(self) -> Dict[str, Any]: ...
     def to_mcap(self, path: "PathLike[str] | str", timing: bool = False) -> None: ...
+
+class Vehicles:
+    """Both true vehicles of a scenario stepped by acceleration commands."""
+    def __init__(self, text: str, turbulence: str | None = None, seed: int = 1) -> None: ...
+    def advance(self, accel: Sequence[float], ugv_accel: float, duration: float) -> None: ...
+    def state(self) -> Dict[str, Any]: ...
 
 def simulate(
     text: str,
