@@ -83,8 +83,12 @@ fn without_vehicles_it_only_waits_and_stops_cleanly() {
     let start = Instant::now();
     let (mut heartbeats, mut texts, mut setpoints) = (Vec::new(), Vec::new(), 0);
     let mut buf = [0u8; 512];
+    let mut companion = None;
     while start.elapsed() < Duration::from_millis(3500) {
-        let Ok(n) = peer.recv(&mut buf) else { continue };
+        let Ok((n, from)) = peer.recv_from(&mut buf) else {
+            continue;
+        };
+        companion = Some(from);
         let Some((sys, comp, id, payload)) = frame(&buf[..n]) else {
             panic!("not a MAVLink 2 frame: {:02x?}", &buf[..n]);
         };
@@ -113,6 +117,11 @@ fn without_vehicles_it_only_waits_and_stops_cleanly() {
         "{texts:?}"
     );
     assert_eq!(setpoints, 0);
+    // a MAVLink 1 and a MAVLink 2 heartbeat (systems 1 and 2, pymavlink's
+    // frames) are read and stored
+    let hb = std::fs::read(corpus("heartbeats_v1_v2.bin")).unwrap();
+    peer.send_to(&hb, companion.unwrap()).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
     let status = std::process::Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -146,4 +155,56 @@ fn without_vehicles_it_only_waits_and_stops_cleanly() {
     assert!(inspected.status.success(), "{text}");
     assert!(text.contains("valid: a companion flight's log"), "{text}");
     assert!(text.contains("/companion/status"), "{text}");
+    assert!(text.contains("\"accepted\": 2"), "{text}");
+}
+
+fn corpus(name: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/corpus/mavlink")
+        .join(name)
+}
+
+/// The counts of the telemetry after reading `name` of the fuzz corpus
+/// (frames written by pymavlink) as the companion does.
+fn read_corpus(name: &str) -> rdv_cli::companion::telemetry::Telemetry {
+    use mavlink::dialects::common::MavMessage;
+    let bytes = std::fs::read(corpus(name)).unwrap();
+    let mut reader = mavlink::MavlinkReader::new(bytes.as_slice());
+    let mut t = rdv_cli::companion::telemetry::Telemetry::new(1, 2);
+    // as the companion's receiver: a parse error is counted, the end of
+    // the bytes ends it
+    for k in 0..=bytes.len() {
+        match reader.read_any_message::<MavMessage>() {
+            Ok((h, m)) => {
+                t.receive(&h, &m, 0.01 * k as f64, 0.5);
+            }
+            Err(mavlink::error::MessageReadError::Parse(_)) => t.counters.parse_errors += 1,
+            Err(mavlink::error::MessageReadError::Io(_)) => break,
+        }
+    }
+    t
+}
+
+/// pymavlink's frames through rust-mavlink into the telemetry: a flight's
+/// 20 messages stored, both protocol versions read, a stamp going back,
+/// non-finite fields and another system dropped, and of a truncated frame,
+/// noise and a whole frame, only the whole one (the 300 zero bytes after
+/// it, as the next datagrams would bring, let the parser give up on a
+/// false header inside the truncated frame: a parser at the end of its
+/// bytes waits for the rest of a frame).
+#[test]
+fn pymavlink_frames_are_read_and_sorted() {
+    let c = read_corpus("flight_v2.bin");
+    assert_eq!(c.counters.accepted, 20, "{:?}", c.counters);
+    let uav = c.uav.position.unwrap().value;
+    assert_eq!(uav.position, [4.0, 2.0, -50.0]);
+    assert!(c.uav.wind.is_some() && c.uav.attitude.is_some());
+    assert_eq!(read_corpus("heartbeats_v1_v2.bin").counters.accepted, 2);
+    let back = read_corpus("time_goes_back.bin").counters;
+    assert_eq!((back.accepted, back.out_of_order), (1, 1));
+    assert_eq!(read_corpus("non_finite.bin").counters.non_finite, 1);
+    assert_eq!(read_corpus("other_system.bin").counters.other_system, 1);
+    let noisy = read_corpus("truncated_and_noise.bin").counters;
+    // (rust-mavlink resynchronises silently: no parse error reaches rdv)
+    assert_eq!((noisy.accepted, noisy.parse_errors), (1, 0), "{noisy:?}");
 }

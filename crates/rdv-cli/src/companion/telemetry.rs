@@ -56,6 +56,10 @@ pub struct Counters {
     pub non_finite: u64,
     /// Errors of the link itself (reads that failed).
     pub link_errors: u64,
+    /// Frames missing from each sender's sequence numbers (MAVLink's
+    /// measure of link loss, as ground stations show it): frames lost on
+    /// the way or skipped by the parser as corrupt.
+    pub sequence_gaps: u64,
 }
 
 impl Counters {
@@ -126,6 +130,8 @@ pub struct Telemetry {
     /// When each vehicle's positions have arrived without a gap over the
     /// timeout, since \[s\] (engagement needs 1 s of it).
     fresh_since: [Option<f64>; 2],
+    /// The last sequence number of each sender (system, component).
+    sequences: std::collections::BTreeMap<(u32, u8), u8>,
 }
 
 /// Stores `new` in `slot` unless its stamp is older than the stored one.
@@ -153,6 +159,7 @@ impl Telemetry {
             ugv: VehicleTelemetry::default(),
             counters: Counters::default(),
             fresh_since: [None; 2],
+            sequences: std::collections::BTreeMap::new(),
         }
     }
 
@@ -166,9 +173,23 @@ impl Telemetry {
         now: f64,
         timeout: f64,
     ) -> Received {
+        self.count_sequence(header);
         let r = self.classify(header, msg, now, timeout);
         self.counters.count(r);
         r
+    }
+
+    /// Counts the frames missing between a sender's last sequence number
+    /// and this one (a jump back of more than half the range is a reorder
+    /// or a restart, not a loss).
+    fn count_sequence(&mut self, header: &MavHeader) {
+        let key = (header.system_id, header.component_id);
+        if let Some(last) = self.sequences.insert(key, header.sequence) {
+            let gap = header.sequence.wrapping_sub(last).wrapping_sub(1);
+            if gap < 128 {
+                self.counters.sequence_gaps += u64::from(gap);
+            }
+        }
     }
 
     fn classify(
@@ -418,6 +439,32 @@ mod tests {
             component_id: 1,
             sequence: 0,
         }
+    }
+
+    /// Gaps in a sender's sequence numbers are counted across the wrap;
+    /// a repeat or a jump back is not a loss.
+    #[test]
+    fn sequence_gaps_count_the_missing_frames() {
+        let mut t = Telemetry::new(1, 2);
+        let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA::default());
+        for (seq, sysid) in [
+            (250u8, 1u32),
+            (251, 1),
+            (254, 1),
+            (1, 1),
+            (7, 2),
+            (1, 1),
+            (0, 1),
+        ] {
+            let h = MavHeader {
+                sequence: seq,
+                ..header(sysid)
+            };
+            t.receive(&h, &hb, 0.0, 0.5);
+        }
+        // 252, 253 and 255, 0 missing; system 2 apart; the repeat of 1 and
+        // the step back to 0 are not losses
+        assert_eq!(t.counters.sequence_gaps, 4);
     }
 
     fn position(t: u32, x: f32) -> MavMessage {

@@ -93,9 +93,13 @@ pub fn run(a: CompanionArgs) -> Result<ExitCode, Error> {
 
 /// The link, or an error naming the address and its forms.
 fn connect(address: &str) -> Result<Link, Error> {
-    mavlink::connect::<mavlink::dialects::common::MavMessage>(address).map_err(|e| {
+    use mavlink::MavConnection;
+    let mut link = mavlink::connect::<mavlink::dialects::common::MavMessage>(address).map_err(|e| {
         Error::Usage(format!(
             "--mavlink {address}: {e} (forms: udpin:ADDR:PORT, udpout:HOST:PORT, tcpout:HOST:PORT, serial:DEVICE:BAUD)"
         ))
-    })
+    })?;
+    // autopilots still send MAVLink 1 on some links; rdv sends MAVLink 2
+    link.set_allow_recv_any_version(true);
+    Ok(link)
 }
