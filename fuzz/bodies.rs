@@ -26,6 +26,32 @@ pub fn log(data: &[u8]) {
     let _ = rdv_cli::log::verify_bytes(data);
 }
 
+/// MAVLink bytes as `rdv companion` receives them: rust-mavlink's reader
+/// (MAVLink 1 or 2, common dialect), each message into the companion's
+/// telemetry, then the estimate it makes for the straight scenario.
+#[allow(dead_code)]
+pub fn mavlink(data: &[u8]) {
+    use rdv_cli::companion::frame::Placement;
+    use rdv_cli::companion::telemetry::Telemetry;
+    let mut reader = mavlink::MavlinkReader::new(data);
+    let mut telemetry = Telemetry::new(1, 2);
+    let scenario = rdv_core::scenario::Scenario::straight();
+    let model = scenario.model();
+    let placement = Placement::new([0.0, 0.0], 0.8, [10.0, -5.0], 0.3);
+    // every read consumes at least a byte or ends: bounded by the input
+    for k in 0..=data.len() {
+        match reader.read_any_message::<mavlink::dialects::common::MavMessage>() {
+            Ok((header, msg)) => {
+                let now = 0.01 * k as f64;
+                let _ = telemetry.receive(&header, &msg, now, 0.5);
+                let _ = telemetry.estimate(&model, &placement, 0.0, &model.wind);
+            }
+            Err(mavlink::error::MessageReadError::Io(_)) => return,
+            Err(_) => {}
+        }
+    }
+}
+
 /// The command line's number parsing: the bytes as arguments (one per
 /// line) after `rdv`, parsed by clap, then each number checked against
 /// its range as the commands do.

@@ -45,3 +45,8 @@ fn log_corpus_reads_without_a_panic() {
 fn flags_corpus_parses_without_a_panic() {
     run_corpus("flags", bodies::flags);
 }
+
+#[test]
+fn mavlink_corpus_reads_without_a_panic() {
+    run_corpus("mavlink", bodies::mavlink);
+}
