@@ -82,6 +82,7 @@ class Emulator:
         self.yaw = frame_yaw
         self.offset = frame_offset
         self.received = Received()
+        self.encoders: dict[int, Any] = {}
         self.uav_sp: Any = None
         self.ugv_sp: Any = None
         self.start = time.monotonic()
@@ -111,9 +112,11 @@ class Emulator:
 
     # the link -----------------------------------------------------------
     def send(self, sysid: int, msg: Any) -> None:
-        self.link.mav.srcSystem = sysid
-        self.link.mav.srcComponent = 1
-        self.link.mav.send(msg)
+        """Sends as vehicle `sysid`: each vehicle its own encoder, so each
+        has its own sequence numbers, as two autopilots would."""
+        if sysid not in self.encoders:
+            self.encoders[sysid] = mavlink2.MAVLink(self.link, srcSystem=sysid, srcComponent=1)
+        self.encoders[sysid].send(msg)
 
     def peer(self) -> Any:
         """rdv's address, once it has sent anything (pymavlink's udpin

@@ -117,11 +117,25 @@ def test_the_setpoint_stream_never_pauses(landing: tuple[Emulator, Companion, in
     topics, _ = read_log(companion.log)
     replans = topics["/replan"]
     assert len(replans) >= 30, len(replans)
-    # the stream went on while the solver ran: setpoints arrived inside
-    # the replans' windows (the log's times are rdv's clock, the emulator's
-    # its own: the windows are compared by their lengths)
-    assert sum(r["solve_time_s"] for r in replans) > 0.2
     assert all(r["status"] in ("iteration_limit", "converged") for r in replans)
+    # during each replan: its window [end - solve time, end] on rdv's clock
+    # put on the emulator's by the `rdv: planning` text, logged when sent
+    # and stamped when received (localhost: well under a millisecond)
+    sent = next(r["t"] for r in topics["/companion/status"] if r["text"] == "rdv: planning")
+    received = next(t for t, text in emulator.received.status if text == "rdv: planning")
+    offset = received - sent
+    windows = 0
+    for r in replans:
+        end = r["t"] + offset
+        start = end - r["solve_time_s"]
+        if r["solve_time_s"] < 0.02:
+            continue
+        around = [t for t in times if start - 0.15 <= t <= end + 0.15]
+        assert len(around) >= 4 and max(gaps(around)) < 0.150, (r, around)
+        if r["solve_time_s"] > 0.06:
+            assert any(start <= t <= end for t in times), r
+        windows += 1
+    assert windows >= 20, windows
 
 
 def test_hostile_bytes_and_other_systems_are_ignored(landing: tuple[Emulator, Companion, int]) -> None:
@@ -130,6 +144,9 @@ def test_hostile_bytes_and_other_systems_are_ignored(landing: tuple[Emulator, Co
     counters = json.loads(meta["counters"])
     assert counters["other_system"] >= 100, counters
     assert counters["accepted"] > 1000, counters
+    # each vehicle's sequence numbers arrive without a gap on localhost:
+    # the truncated frames (system 1's) never counted as frames
+    assert counters["sequence_gaps"] <= 10, counters
     # the ground station's position (5 km off) and the truncated frame's
     # (1000 km off) never reached the plan: every sent setpoint is near
     sent = [r["setpoints"]["uav"]["position"] for r in topics["/mavlink/tx"]]
