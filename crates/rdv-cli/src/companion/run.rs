@@ -165,11 +165,13 @@ impl Shared {
         let _ = self.link.send(&self.header(), msg);
     }
 
-    /// Enters `phase` (if it is a change) and announces it.
+    /// Enters `phase` (if it is a change) and announces it. A go-around
+    /// is latched: only a stop leaves it, whatever thread asks.
     pub fn enter(&self, phase: Phase) {
         {
             let mut g = lock(&self.guidance);
-            if g.phase == phase {
+            let latched = matches!(g.phase, Phase::GoAround(_)) && phase != Phase::Stopped;
+            if g.phase == phase || latched {
                 return;
             }
             g.phase = phase.clone();
@@ -377,7 +379,8 @@ type Engagement = (rdv_core::problem::Problem, super::frame::Placement, f64);
 /// Waits (announcing what for) until the mission engages; `None` if stopped.
 fn wait_for_engagement(shared: &Shared, mission: &Mission, dt: f64) -> Option<Engagement> {
     let s = &shared.settings;
-    let mut last_text = Instant::now() - Duration::from_secs(10);
+    // (an Option: `Instant::now() - 10 s` would panic within 10 s of boot)
+    let mut last_text: Option<Instant> = None;
     while !shared.stop.load(Ordering::Relaxed) {
         let now = shared.now();
         let result = {
@@ -393,10 +396,11 @@ fn wait_for_engagement(shared: &Shared, mission: &Mission, dt: f64) -> Option<En
             Err(why) => {
                 let phase = Phase::Waiting(why.text());
                 // the same wait is said again every 5 s
-                if shared.phase() != phase || last_text.elapsed() > Duration::from_secs(5) {
+                let due = last_text.is_none_or(|t| t.elapsed() > Duration::from_secs(5));
+                if shared.phase() != phase || due {
                     lock(&shared.guidance).phase = phase.clone();
                     shared.announce(&phase);
-                    last_text = Instant::now();
+                    last_text = Some(Instant::now());
                 }
             }
         }
@@ -533,4 +537,50 @@ fn publish(
         }
     }
     shared.log(Event::Plan { t: now, path });
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+
+    /// A go-around latches: the planner's `landing` after the stream's
+    /// go-around (a race between the threads) does not undo it; a stop does.
+    #[test]
+    fn a_go_around_is_latched_against_every_thread() {
+        let link = mavlink::connect::<MavMessage>("udpout:127.0.0.1:9").unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let shared = Shared::new(
+            link,
+            LinkSettings::default(),
+            tx,
+            Arc::new(AtomicBool::new(false)),
+        );
+        shared.enter(Phase::Tracking);
+        shared.enter(Phase::GoAround(GoAroundReason::Telemetry("UAV")));
+        shared.enter(Phase::Landing);
+        shared.enter(Phase::Touchdown);
+        assert_eq!(
+            shared.phase(),
+            Phase::GoAround(GoAroundReason::Telemetry("UAV"))
+        );
+        shared.enter(Phase::Stopped);
+        assert_eq!(shared.phase(), Phase::Stopped);
+        shared.close_log();
+        let texts: Vec<String> = rx
+            .iter()
+            .filter_map(|e| match e {
+                Event::Status { text, .. } => Some(text),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            texts,
+            [
+                "rdv: tracking",
+                "rdv: go-around: telemetry UAV",
+                "rdv: stopped"
+            ]
+        );
+    }
 }
