@@ -124,18 +124,15 @@ def test_the_setpoint_stream_never_pauses(landing: tuple[Emulator, Companion, in
     sent = next(r["t"] for r in topics["/companion/status"] if r["text"] == "rdv: planning")
     received = next(t for t, text in emulator.received.status if text == "rdv: planning")
     offset = received - sent
-    windows = 0
+    # every replan, however short (how many last over 20 ms depends on the
+    # machine: 9 of 71 in one CI run, most of them on this one)
     for r in replans:
         end = r["t"] + offset
         start = end - r["solve_time_s"]
-        if r["solve_time_s"] < 0.02:
-            continue
         around = [t for t in times if start - 0.15 <= t <= end + 0.15]
         assert len(around) >= 4 and max(gaps(around)) < 0.150, (r, around)
         if r["solve_time_s"] > 0.06:
             assert any(start <= t <= end for t in times), r
-        windows += 1
-    assert windows >= 20, windows
 
 
 def test_hostile_bytes_and_other_systems_are_ignored(landing: tuple[Emulator, Companion, int]) -> None:
