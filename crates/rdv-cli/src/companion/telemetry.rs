@@ -367,7 +367,8 @@ impl Telemetry {
         };
         let mut x = model.to_error(&uav, &ugv);
         // the course error continues across +-pi as the model's does
-        x[rdv_core::model::state::ECHI] = wrap(x[rdv_core::model::state::ECHI]);
+        x[rdv_core::model::state::ECHI] =
+            crate::sim::sensors::wrap(x[rdv_core::model::state::ECHI]);
         let wind = self.wind_in(placement).unwrap_or(*default_wind);
         x.iter()
             .all(|v| v.is_finite())
@@ -384,17 +385,6 @@ pub struct Estimate {
     pub wind: Wind,
     /// The UGV's arc length along its path \[m\].
     pub arc: f64,
-}
-
-/// An angle wrapped into `(-pi, pi]` \[rad\].
-pub fn wrap(a: f64) -> f64 {
-    let tau = 2.0 * core::f64::consts::PI;
-    let r = a - tau * libm::floor((a + core::f64::consts::PI) / tau);
-    if r <= -core::f64::consts::PI {
-        r + tau
-    } else {
-        r
-    }
 }
 
 /// The arc length \[m\] of the path point nearest `q` (plan frame), in

@@ -211,7 +211,8 @@ impl Streams {
     }
 }
 
-fn normals<const N: usize>(rng: &mut ChaCha8Rng) -> [f64; N] {
+/// `N` standard normal draws from `rng`.
+pub(crate) fn normals<const N: usize>(rng: &mut ChaCha8Rng) -> [f64; N] {
     std::array::from_fn(|_| StandardNormal.sample(rng))
 }
 

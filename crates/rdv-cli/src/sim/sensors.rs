@@ -144,7 +144,7 @@ impl Estimator {
 }
 
 /// An angle wrapped into `(-pi, pi]` \[rad\].
-fn wrap(a: f64) -> f64 {
+pub(crate) fn wrap(a: f64) -> f64 {
     let tau = 2.0 * core::f64::consts::PI;
     let r = a - tau * libm::floor((a + core::f64::consts::PI) / tau);
     if r <= -core::f64::consts::PI {

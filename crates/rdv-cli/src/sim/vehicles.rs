@@ -10,12 +10,12 @@
 
 use super::config::SimulationSection;
 use super::dryden::Draws;
+use super::flight::normals;
 use super::truth::{Truth, UgvResponse};
 use super::wind::{TrueWind, WindParts};
 use crate::error::Error;
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
 use rdv_core::model::{input, lift_drag, Model};
 use rdv_core::params::Limits;
 use rdv_core::rk4::Input;
@@ -36,10 +36,6 @@ pub struct Vehicles {
     t: f64,
     step: f64,
     last_wind: WindParts,
-}
-
-fn normals<const N: usize>(rng: &mut ChaCha8Rng) -> [f64; N] {
-    std::array::from_fn(|_| StandardNormal.sample(rng))
 }
 
 impl Vehicles {
