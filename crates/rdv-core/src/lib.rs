@@ -9,7 +9,8 @@
 //! Data flows one way: parameters and path ([`params`], [`wind`], [`path`])
 //! make a [`model::Model`]; its error dynamics are discretised by [`rk4`];
 //! [`constraints`] and [`desired`] define the optimal control problem
-//! ([`problem`], validated by [`validate`]); [`initial`] gives the solver's
+//! ([`problem`], validated by [`validate`], its necessary conditions checked
+//! by [`assessment`] before solving); [`initial`] gives the solver's
 //! starting trajectory; [`pronto`] solves it; [`solution`] says what the
 //! trajectory achieved.
 //!
@@ -42,6 +43,7 @@
 #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 
 pub mod ad;
+pub mod assessment;
 pub mod barrier;
 pub mod constraints;
 pub mod desired;
