@@ -75,7 +75,11 @@ fn result_line(s: &Summary) -> String {
     match s.status.as_str() {
         "converged" if s.violations.is_empty() => format!("converged in {its}{timing}"),
         "converged" => format!(
-            "converged in {its}{timing}, but {} violated (below)",
+            "converged in {its}{timing}, with {} violated only as far as the initial state forces (below)",
+            count(s.violations.len(), "constraint")
+        ),
+        "infeasible" => format!(
+            "not converged to a feasible trajectory: after {its}{timing} {} remain violated beyond what the initial state forces; the trajectory is the least violation found (below)",
             count(s.violations.len(), "constraint")
         ),
         "iteration_limit" => format!(

@@ -369,9 +369,14 @@ impl<'m> OnboardLoop<'m> {
 }
 
 /// Whether a solve's trajectory may be flown: converged, or a budget's best
-/// so far (a real-time iteration's normal end).
+/// so far (a real-time iteration's normal end), or converged on the least
+/// violation it found (which the monitor then judges, as it judges a
+/// budget's best).
 fn flyable(status: &Status) -> bool {
-    matches!(status, Status::Converged | Status::IterationLimit)
+    matches!(
+        status,
+        Status::Converged | Status::IterationLimit | Status::Infeasible
+    )
 }
 
 impl OnboardLoop<'_> {

@@ -271,6 +271,25 @@ impl Pronto<'_, '_, '_> {
     }
 }
 
+impl Pronto<'_, '_, '_> {
+    /// The value a converged continuation returned, if its trajectory is
+    /// what `converged` promises: every number finite and no constraint
+    /// violated beyond its forced shift (a continuation whose refinements
+    /// ran out can end on a violation, its merit dominated by the
+    /// barrier's quadratic branch, against which any decrement is small).
+    fn verified(&mut self, value: Value) -> Result<Value, Status> {
+        self.last_value = Some(value);
+        if !(value.cost.is_finite() && value.barrier.is_finite()) {
+            let site = FailureSite::Result;
+            Err(Status::NumericalFailure { site, knot: 0 })
+        } else if value.smallest_margin < 0.0 {
+            Err(Status::Infeasible)
+        } else {
+            Ok(value)
+        }
+    }
+}
+
 /// Solves `problem` with `settings` in `workspace`, reading the clock and
 /// reporting progress through `env` (docs/solver.md).
 ///
@@ -310,7 +329,9 @@ pub fn solve(
         Ok(Start::Fresh)
     };
     out.feasibility_iterations = solver.iteration;
-    let result = start.and_then(|start| solver.optimise(&mut sp, start));
+    let result = start
+        .and_then(|start| solver.optimise(&mut sp, start))
+        .and_then(|value| solver.verified(value));
     let (out, logged) = solver.finish(out, &sp, result);
     workspace.log_len = logged;
     out

@@ -12,6 +12,8 @@ pub enum FailureSite {
     Direction,
     /// The line search.
     LineSearch,
+    /// Evaluating the trajectory a converged continuation returned.
+    Result,
 }
 
 /// Solver status: what an onboard caller acts on.
@@ -26,6 +28,12 @@ pub enum Status {
     /// The line search found no decrease before the tolerance was met (the
     /// trajectory is the last accepted one).
     Stalled,
+    /// The last barrier stage met its tolerance, but a constraint is
+    /// violated beyond what the initial state forces: no feasible
+    /// trajectory was found, and the one returned is the least violating
+    /// the continuation reached (the solution's constraint report says
+    /// which, where and by how much).
+    Infeasible,
     /// The workspace is too small or a setting is out of range (named; see
     /// [`Settings::validate`](super::Settings::validate)): nothing was computed.
     InvalidSetup(&'static str),
@@ -46,6 +54,7 @@ impl Status {
             Status::IterationLimit => "iteration_limit",
             Status::TimeLimit => "time_limit",
             Status::Stalled => "stalled",
+            Status::Infeasible => "infeasible",
             Status::InvalidSetup(_) => "invalid_setup",
             Status::NumericalFailure { .. } => "numerical_failure",
         }
