@@ -93,5 +93,6 @@ fn overrides(dt: Option<f64>, max_iterations: Option<usize>, max_time: Option<f6
         max_iterations,
         max_time,
         threads: None,
+        ..Overrides::default()
     }
 }

@@ -605,10 +605,12 @@ fn a_diverged_solve_reports_nothing_computed_from_its_states() {
     );
     let (file, log) = (dir.path().join("tail.toml"), dir.path().join("tail.mcap"));
     std::fs::write(&file, text).unwrap();
+    // solved anyway: the pre-check rejects it (tests/precheck.rs)
     let out = rdv()
         .args([
             "solve",
             "--quiet",
+            "--no-precheck",
             "--threads",
             "1",
             "--summary-json",

@@ -92,6 +92,10 @@ pub struct SolveArgs {
     /// Certify the solution (KKT and second-order check); implied by --polish.
     #[arg(long)]
     pub certify: bool,
+    /// Solve even a scenario that fails the feasibility pre-check
+    /// (docs/feasibility.md), to see how the solver fails on it
+    #[arg(long)]
+    pub no_precheck: bool,
 }
 
 /// `rdv certify`
@@ -205,6 +209,10 @@ pub struct ScenarioArgs {
 pub struct CheckArgs {
     /// The scenario file (`-` reads standard input).
     pub file: PathBuf,
+    /// Aggressiveness index the feasibility pre-check is made at (it sets
+    /// the descent and the horizon)
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub kaggr: f64,
 }
 
 /// `rdv simulate`

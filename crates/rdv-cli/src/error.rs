@@ -34,6 +34,16 @@ pub enum Error {
     /// the onboard loop never engaged. Exit 3, as a solve that did not
     /// converge.
     NoFirstPlan(String),
+    /// The scenario fails the feasibility pre-check (docs/feasibility.md):
+    /// no solve is started. Exit 2, as other bad input.
+    Infeasible {
+        /// The scenario's name.
+        scenario: String,
+        /// The aggressiveness index it was checked at.
+        k_aggr: f64,
+        /// Each failed check, in words.
+        reasons: Vec<String>,
+    },
     /// Not the user's fault.
     Internal(String),
     /// Standard output was closed by its reader (`rdv inspect F | head
@@ -181,6 +191,20 @@ impl fmt::Display for Error {
                     f,
                     "the first plan did not converge ({status}): the onboard loop did not engage"
                 )
+            }
+            Error::Infeasible {
+                scenario,
+                k_aggr,
+                reasons,
+            } => {
+                write!(
+                    f,
+                    "scenario '{scenario}' at k_aggr = {k_aggr} fails the feasibility pre-check (docs/feasibility.md); nothing was solved:"
+                )?;
+                for r in reasons {
+                    write!(f, "\n  - {r}")?;
+                }
+                Ok(())
             }
             Error::Internal(m) => write!(f, "internal error: {m}"),
             Error::ClosedOutput => write!(f, "standard output was closed"),

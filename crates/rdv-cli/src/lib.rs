@@ -32,6 +32,7 @@ pub mod offline;
 pub mod overrides;
 #[cfg(feature = "certify")]
 pub mod polish;
+pub mod precheck;
 #[cfg(feature = "certify")]
 pub mod qp;
 pub mod record;

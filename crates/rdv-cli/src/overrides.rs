@@ -68,6 +68,16 @@ impl Caller {
     }
 }
 
+/// Whether a solve first makes the feasibility pre-check ([`crate::precheck`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Precheck {
+    /// A scenario that fails it is refused, with its reasons.
+    #[default]
+    Enforce,
+    /// Solve anyway (to see how the solver fails on it).
+    Skip,
+}
+
 /// Overrides of a scenario's settings from the command line or Python.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Overrides {
@@ -80,6 +90,8 @@ pub struct Overrides {
     /// Threads for the solver's per-knot work (`None` or 0: one per
     /// available core). The result does not depend on it.
     pub threads: Option<usize>,
+    /// Whether the feasibility pre-check is made.
+    pub precheck: Precheck,
 }
 
 impl Overrides {

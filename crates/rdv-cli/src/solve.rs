@@ -5,7 +5,7 @@
 use crate::certify::Certificate;
 use crate::error::Error;
 use crate::nlp::Trajectory;
-use crate::overrides::{as_dt_override, check_kaggr, Caller, Overrides};
+use crate::overrides::{as_dt_override, check_kaggr, Caller, Overrides, Precheck};
 #[cfg(feature = "certify")]
 use crate::polish::PolishReport;
 use crate::record::StateRecord;
@@ -112,7 +112,9 @@ impl Environment for Env<'_> {
 
 /// Solves `scenario` (whose text is `text`) at `k_aggr` with `overrides`
 /// (checked, errors in `caller`'s terms), reporting each iteration to
-/// `progress`.
+/// `progress`. A scenario that fails the feasibility pre-check
+/// ([`crate::precheck`]) is an [`Error::Infeasible`], and nothing is
+/// solved, unless `overrides.precheck` skips it.
 pub fn solve_scenario(
     scenario: &ScenarioFile,
     text: &str,
@@ -124,6 +126,10 @@ pub fn solve_scenario(
     check_kaggr(k_aggr, caller)?;
     overrides.check(caller)?;
     let (file, problem, settings) = build_problem(scenario, k_aggr, overrides, caller)?;
+    // a scenario no trajectory can solve is explained, not solved
+    if overrides.precheck == Precheck::Enforce {
+        crate::precheck::precheck(&file.to_core()?.0, &file.name, k_aggr)?;
+    }
     let mut knots = vec![Knot::default(); problem.knots()];
     // the log keeps at most this many iterations (the solve itself is not limited)
     let mut log = vec![IterationRecord::default(); settings.max_iterations.min(MAX_LOGGED) + 1];

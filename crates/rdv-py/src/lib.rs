@@ -229,6 +229,7 @@ fn solve(
         max_iterations: max_iter,
         max_time,
         threads: Some(threads),
+        ..Overrides::default()
     };
     let sol = py
         .detach(move || {

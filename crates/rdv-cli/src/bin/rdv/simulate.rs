@@ -66,6 +66,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         replan_deadline: a.replan_deadline,
         threads: Some(threads),
     };
+    // a campaign episode's replay flies as the campaign flew it; another
+    // scenario that no trajectory can solve is explained, not flown
+    if episode.is_none() {
+        rdv_cli::precheck::precheck(&file.to_core()?.0, &file.name, k)?;
+    }
     let (file, text) = match episode {
         Some(e) => {
             overrides.w20 = e.overrides.w20;

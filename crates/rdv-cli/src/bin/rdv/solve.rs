@@ -7,7 +7,7 @@ use rdv_cli::budget::Budget;
 use rdv_cli::error::Error;
 use rdv_cli::files::Output;
 use rdv_cli::log::write_mcap;
-use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides};
+use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Overrides, Precheck};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::solve::{build_problem, default_file_name, solve_scenario, Solution};
 use rdv_cli::summary::{converged, Summary, Timing};
@@ -36,6 +36,11 @@ pub fn run(a: SolveArgs) -> Result<ExitCode, Error> {
         max_iterations: a.max_iter,
         max_time: a.max_time,
         threads: Some(threads),
+        precheck: if a.no_precheck {
+            Precheck::Skip
+        } else {
+            Precheck::Enforce
+        },
     };
     overrides.check(caller)?;
     // the solver's share of the budget leaves the log its writing time
