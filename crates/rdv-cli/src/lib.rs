@@ -22,6 +22,7 @@ pub mod campaign;
 pub mod certify;
 pub mod companion;
 pub mod error;
+pub mod family;
 pub mod files;
 #[cfg(feature = "certify")]
 pub mod inertia;

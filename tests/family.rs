@@ -1,0 +1,78 @@
+//! The envelope family's property test (issue 22): on a small family of
+//! generated scenarios (fixed seed, `dt = 0.2`), no solve ever reports
+//! `converged` with a constraint violated beyond what its start forces,
+//! with a non-finite number in its trajectory, with a decrement above the
+//! tolerance or with a barrier that is a penalty rather than a sum of
+//! `eps`-weighted logarithms; `certify` never finds a converged
+//! trajectory infeasible; and a status that is not `converged` is not
+//! `infeasible` without naming a violated constraint. The full family and
+//! its table: `cargo run --release -p rdv-cli --example family`
+//! (docs/envelope.md).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use rdv_cli::certify::{CertifyOptions, Verdict};
+use rdv_cli::family::{case, run, Finding};
+use rdv_core::pronto::Status;
+
+const SEED: u64 = 22;
+const CASES: u64 = 10;
+const MAX_ITERATIONS: usize = 80;
+
+#[test]
+fn no_generated_case_is_reported_converged_untruthfully() {
+    let (mut solved, mut converged) = (0, 0);
+    for i in 0..CASES {
+        // an iteration budget, not a time budget: the same stops on any machine
+        let mut c = case(SEED, i, 0.2).unwrap();
+        c.file.solver.max_time_s = None;
+        c.file.solver.max_iterations = MAX_ITERATIONS;
+        let mut o = run(c).unwrap();
+        let forced = o.finding.forced();
+        let Finding::Solved { status, .. } = o.finding.clone() else {
+            continue;
+        };
+        solved += 1;
+        let sol = o.solution.as_mut().unwrap();
+        let violated = sol
+            .report
+            .stats
+            .iter()
+            .filter(|s| s.violated_knots > 0)
+            .count();
+        let what = format!("case {i} ({:?}): {:?}", o.case.road, sol.outcome);
+        match status {
+            Status::Converged => {
+                converged += 1;
+                assert!(sol.first_non_finite().is_none(), "{what}");
+                assert!(forced || violated == 0, "{what}: {violated} violated");
+                let o2 = sol.outcome;
+                let merit = (o2.cost + o2.barrier).abs().max(1.0);
+                assert!(o2.decrement <= sol.settings.tolerance * merit, "{what}");
+                assert!(o2.barrier.abs() < 1e3, "{what}");
+                let cert = sol.certify(&CertifyOptions::default()).verdict;
+                let relaxed = sol.certificate_relaxed.as_ref().map(|c| c.verdict);
+                assert!(
+                    cert != Verdict::Infeasible
+                        || relaxed.is_some_and(|v| v != Verdict::Infeasible),
+                    "{what}: certify says {cert:?}, relaxed {relaxed:?}"
+                );
+            }
+            Status::Infeasible => assert!(violated > 0, "{what}"),
+            _ => {}
+        }
+    }
+    // the family is mostly inside the envelope: the test tests solves, and
+    // converged ones
+    assert!(solved >= CASES as usize / 2, "{solved} of {CASES} solved");
+    assert!(converged >= 2, "{converged} of {solved} converged");
+}
+
+#[test]
+fn a_case_is_the_same_whenever_it_is_drawn() {
+    let a = case(SEED, 7, 0.1).unwrap();
+    let b = case(SEED, 7, 0.1).unwrap();
+    assert_eq!(a.file, b.file);
+    assert_eq!(a.k_aggr.to_bits(), b.k_aggr.to_bits());
+    assert_ne!(case(SEED, 8, 0.1).unwrap().file, a.file);
+}
