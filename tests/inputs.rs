@@ -224,7 +224,10 @@ fn a_scenario_can_come_from_standard_input_within_its_cap() {
         .unwrap();
     assert!(out.status.success());
     let said = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(said.trim_end(), "standard input: valid scenario 'turn90'");
+    assert!(
+        said.starts_with("standard input: valid scenario 'turn90'; feasibility pre-check"),
+        "{said}"
+    );
     let out = rdv()
         .current_dir(dir.path())
         .args(["solve", "--quiet", "--max-iter", "1", "--scenario", "-"])

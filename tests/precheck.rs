@@ -202,7 +202,7 @@ fn the_same_arcs_after_a_straight_converge_with_every_constraint_met() {
 
 #[test]
 fn check_prints_every_check_and_the_paper_scenarios_pass() {
-    for (name, warnings) in [("straight", 0), ("turn90", 3)] {
+    for (name, warnings) in [("straight", 0), ("turn90", 4)] {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
         let out = rdv().arg("check").arg(&path).output().unwrap();
