@@ -31,12 +31,19 @@ fn radius(sc: &Scenario, i: Option<usize>) -> f64 {
 
 /// One check as a sentence; `sc` is the scenario it was made from.
 pub fn describe(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
+    match c.kind {
+        CheckKind::UgvStart
+        | CheckKind::UgvCurves
+        | CheckKind::UgvPlannedSpeed
+        | CheckKind::PathLength => describe_road(sc, c),
+        _ => describe_flight(sc, k_aggr, c),
+    }
+}
+
+/// [`describe`] of the UAV's checks: airspeeds, descent, height, horizon.
+fn describe_flight(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
     let (v, [lo, hi]) = (c.value, c.allowed);
     let airspeeds = format!("the limits {lo:.1} to {hi:.1} m/s");
-    let a_max = sc.limits.ugv_accel_max;
-    let seg = c
-        .segment
-        .map_or(String::new(), |i| format!("ugv.path[{i}]: "));
     let pass = c.verdict == Verdict::Pass;
     match c.kind {
         CheckKind::StartAirspeed if pass => format!("start airspeed {v:.1} m/s within {airspeeds}"),
@@ -110,6 +117,19 @@ pub fn describe(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
                 rdv_core::assessment::HORIZON_MARGIN
             )
         }
+        _ => String::new(),
+    }
+}
+
+/// [`describe`] of the UGV's road checks.
+fn describe_road(sc: &Scenario, c: &Check) -> String {
+    let (v, [_, hi]) = (c.value, c.allowed);
+    let a_max = sc.limits.ugv_accel_max;
+    let seg = c
+        .segment
+        .map_or(String::new(), |i| format!("ugv.path[{i}]: "));
+    let pass = c.verdict == Verdict::Pass;
+    match c.kind {
         CheckKind::UgvStart if pass => format!(
             "UGV start: lateral acceleration {v:.2} m/s^2 within its friction circle"
         ),
@@ -139,6 +159,7 @@ pub fn describe(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
         CheckKind::PathLength => format!(
             "the UGV is planned to drive {v:.0} m, beyond the road's {hi:.0} m: its last segment is continued"
         ),
+        _ => String::new(),
     }
 }
 

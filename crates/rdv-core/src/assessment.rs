@@ -405,12 +405,19 @@ fn arcs(sc: &Scenario) -> impl Iterator<Item = (usize, f64, f64)> + '_ {
         })
 }
 
-fn ugv_curves(sc: &Scenario) -> Check {
-    let a_max = sc.limits.ugv_accel_max;
-    let v0 = sc.ugv_speed0;
-    let allowed = [0.0, a_max];
+/// The check `kind` at the path's worst arc: `lateral(middle, kappa)` gives
+/// an arc's lateral acceleration \[m/s^2\] and the speed bound that would
+/// meet the friction circle (`None`: the arc is not reached); outside the
+/// friction circle the verdict is `outside`.
+fn worst_arc(
+    sc: &Scenario,
+    kind: CheckKind,
+    outside: Verdict,
+    lateral: impl Fn(f64, f64) -> Option<(f64, f64)>,
+) -> Check {
+    let allowed = [0.0, sc.limits.ugv_accel_max];
     let mut worst = Check {
-        kind: CheckKind::UgvCurves,
+        kind,
         verdict: Verdict::Pass,
         value: 0.0,
         allowed,
@@ -418,15 +425,25 @@ fn ugv_curves(sc: &Scenario) -> Check {
         fix: [0.0, f64::INFINITY],
     };
     for (i, s, kappa) in arcs(sc) {
-        let lateral = kappa * (v0 * v0 - 2.0 * a_max * s).max(0.0);
-        if lateral > worst.value {
-            worst.value = lateral;
-            worst.segment = Some(i);
-            worst.fix = [0.0, libm::sqrt(a_max / kappa + 2.0 * a_max * s)];
+        if let Some((a, v_max)) = lateral(s, kappa) {
+            if a > worst.value {
+                worst.value = a;
+                worst.segment = Some(i);
+                worst.fix = [0.0, v_max];
+            }
         }
     }
-    worst.verdict = verdict(worst.value, allowed, Verdict::Fail);
+    worst.verdict = verdict(worst.value, allowed, outside);
     worst
+}
+
+fn ugv_curves(sc: &Scenario) -> Check {
+    let (a_max, v0) = (sc.limits.ugv_accel_max, sc.ugv_speed0);
+    // braking at the limit from the start gives the least speed there
+    worst_arc(sc, CheckKind::UgvCurves, Verdict::Fail, |s, kappa| {
+        let lateral = kappa * (v0 * v0 - 2.0 * a_max * s).max(0.0);
+        Some((lateral, libm::sqrt(a_max / kappa + 2.0 * a_max * s)))
+    })
 }
 
 /// The time \[s\] at which the desired arc length reaches `s` (bisection on
@@ -449,28 +466,15 @@ fn planned_time(d: &Descent, s: f64, t_end: f64) -> Option<f64> {
 
 fn ugv_planned_speed(sc: &Scenario, d: &Descent, t_end: f64) -> Check {
     let a_max = sc.limits.ugv_accel_max;
-    let allowed = [0.0, a_max];
-    let mut worst = Check {
-        kind: CheckKind::UgvPlannedSpeed,
-        verdict: Verdict::Pass,
-        value: 0.0,
-        allowed,
-        segment: None,
-        fix: [0.0, f64::INFINITY],
-    };
-    for (i, s, kappa) in arcs(sc) {
-        let Some(t) = planned_time(d, s, t_end) else {
-            continue;
-        };
-        let v = d.speed_height(t).0;
-        if kappa * v * v > worst.value {
-            worst.value = kappa * v * v;
-            worst.segment = Some(i);
-            worst.fix = [0.0, libm::sqrt(a_max / kappa)];
-        }
-    }
-    worst.verdict = verdict(worst.value, allowed, Verdict::Warning);
-    worst
+    worst_arc(
+        sc,
+        CheckKind::UgvPlannedSpeed,
+        Verdict::Warning,
+        |s, kappa| {
+            let v = d.speed_height(planned_time(d, s, t_end)?).0;
+            Some((kappa * v * v, libm::sqrt(a_max / kappa)))
+        },
+    )
 }
 
 fn path_length(sc: &Scenario, d: &Descent, t_end: f64) -> Check {
