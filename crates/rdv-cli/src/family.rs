@@ -20,6 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use rdv_core::assessment::{assess, CheckKind, Verdict};
 use rdv_core::pronto::Status;
+use rdv_core::wind::{ground_speed_for_airspeed, Wind};
 
 /// The road a case's UGV drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -129,24 +130,6 @@ fn road_segments(rng: &mut ChaCha8Rng, road: Road, v: f64, a_max: f64) -> Vec<Se
     segs
 }
 
-fn segment_length(s: &SegmentEntry) -> f64 {
-    match *s {
-        SegmentEntry::Straight { length_m } => length_m,
-        SegmentEntry::Arc {
-            radius_m,
-            angle_deg,
-        } => radius_m * angle_deg.abs().to_radians(),
-    }
-}
-
-/// The ground speed along course `chi` \[rad\] whose airspeed in the wind
-/// `(n, e)` is `va` (the forward root; model.md §2's triangle, level).
-fn ground_speed_for(va: f64, chi: f64, wind: (f64, f64)) -> f64 {
-    let along = wind.0 * chi.cos() + wind.1 * chi.sin();
-    let cross2 = wind.0 * wind.0 + wind.1 * wind.1 - along * along;
-    along + (va * va - cross2).max(0.0).sqrt()
-}
-
 /// Case `index` of the family of seed `seed`, at time step `dt` \[s\]:
 /// the built-in straight scenario with every dispersed key drawn.
 pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
@@ -167,17 +150,20 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
     // the UAV keeps the UGV's pace where that airspeed is flyable, else
     // the nearest flyable one (0.5 m/s inside the limits)
     let chi = heading.to_radians();
-    let wind = (f.wind.north_m_s, f.wind.east_m_s);
+    let wind = Wind {
+        north: f.wind.north_m_s,
+        east: f.wind.east_m_s,
+        down: f.wind.down_m_s,
+    };
+    // the family's winds (10 m/s at most) are under every airspeed asked
+    let ground_speed = |va, chi| ground_speed_for_airspeed(va, chi, &wind).unwrap_or(f64::NAN);
     let (lo, hi) = (
         f.limits.airspeed_min_m_s + 0.5,
         f.limits.airspeed_max_m_s - 0.5,
     );
     // (and faster than the wind, as the wind triangle needs)
     f.uav_initial.ground_speed_m_s = v
-        .clamp(
-            ground_speed_for(lo, chi, wind),
-            ground_speed_for(hi, chi, wind),
-        )
+        .clamp(ground_speed(lo, chi), ground_speed(hi, chi))
         .max(speed + 0.5);
     f.uav_initial.course_deg = heading;
     f.ugv.heading_deg = heading;
@@ -198,7 +184,7 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
         .ugv
         .path
         .iter()
-        .map(segment_length)
+        .map(|s| s.segment().length())
         .fold(f64::INFINITY, f64::min);
     f.ugv.curvature_transition_m = transition.min(shortest);
     f.grid.dt_s = dt;
@@ -212,7 +198,7 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
         let chi = core
             .path
             .heading_at(d.arc_length(core.t_m + d.rendezvous_time));
-        f.manoeuvre.final_speed_m_s = ground_speed_for(va_f, chi, wind);
+        f.manoeuvre.final_speed_m_s = ground_speed(va_f, chi);
     }
     Ok(Case {
         index,

@@ -224,6 +224,23 @@ pub enum SegmentEntry {
     },
 }
 
+impl SegmentEntry {
+    /// The core's segment (angles in radians), unchecked: the path's
+    /// construction checks it.
+    pub fn segment(&self) -> Segment {
+        match *self {
+            SegmentEntry::Straight { length_m } => Segment::Straight { length: length_m },
+            SegmentEntry::Arc {
+                radius_m,
+                angle_deg,
+            } => Segment::Arc {
+                radius: radius_m,
+                angle: angle_deg * DEG,
+            },
+        }
+    }
+}
+
 /// `[manoeuvre]` (model.md §7)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -541,18 +558,19 @@ impl UgvSection {
     fn path(&self) -> Result<Path, Error> {
         let mut segments = Vec::with_capacity(self.path.len());
         for (i, s) in self.path.iter().enumerate() {
-            segments.push(match *s {
-                SegmentEntry::Straight { length_m } => Segment::Straight {
-                    length: finite_indexed("length_m", i, length_m)?,
-                },
+            match *s {
+                SegmentEntry::Straight { length_m } => {
+                    finite_indexed("length_m", i, length_m)?;
+                }
                 SegmentEntry::Arc {
                     radius_m,
                     angle_deg,
-                } => Segment::Arc {
-                    radius: finite_indexed("radius_m", i, radius_m)?,
-                    angle: finite_indexed("angle_deg", i, angle_deg)? * DEG,
-                },
-            });
+                } => {
+                    finite_indexed("radius_m", i, radius_m)?;
+                    finite_indexed("angle_deg", i, angle_deg)?;
+                }
+            }
+            segments.push(s.segment());
         }
         Path::new(
             &segments,

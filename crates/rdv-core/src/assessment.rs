@@ -13,7 +13,7 @@
 
 use crate::desired::{glide_angle, Descent};
 use crate::scenario::{Horizon, Scenario};
-use crate::wind::air_data;
+use crate::wind::{air_data, ground_speed_for_airspeed};
 
 /// Time the horizon must extend beyond the predicted rendezvous
 /// `t_m + T_r,d` \[s\]: the touchdown is found within it and the terminal
@@ -145,34 +145,17 @@ fn verdict(value: f64, allowed: [f64; 2], outside: Verdict) -> Verdict {
     }
 }
 
-/// Ground speeds along the unit direction `e` whose airspeed in the
-/// horizontal wind `w` lies in `[lo, hi]`: the roots of
-/// `|v e - w| = v_a`, `v = w.e + sqrt((w.e)^2 - |w|^2 + v_a^2)` (the
-/// larger root: the UAV's nose forwards; the smaller root has the air
-/// velocity against the ground velocity).
-fn ground_speeds(e: [f64; 2], w: [f64; 2], [lo, hi]: [f64; 2]) -> [f64; 2] {
-    let along = e[0] * w[0] + e[1] * w[1];
-    let cross2 = w[0] * w[0] + w[1] * w[1] - along * along;
-    // a crosswind above `va` makes every airspeed exceed it
-    let root = |va: f64, none: f64| {
-        let d = va * va - cross2;
-        if d >= 0.0 {
-            along + libm::sqrt(d)
-        } else {
-            none
-        }
-    };
-    [root(lo, 0.0).max(0.0), root(hi, f64::NAN)]
-}
-
 /// Airspeed \[m/s\] of level flight at ground speed `v` along heading `chi`,
-/// and the ground speeds along it that keep the airspeed in the limits.
+/// and the ground speeds along it that keep the airspeed in the limits
+/// (the forward roots of the wind triangle, [`ground_speed_for_airspeed`]).
 fn airspeed_along(sc: &Scenario, v: f64, chi: f64) -> (f64, [f64; 2]) {
     let air = air_data(v, chi, 0.0, &sc.wind);
-    let e = [libm::cos(chi), libm::sin(chi)];
-    let w = [sc.wind.north, sc.wind.east];
-    let limits = [sc.limits.airspeed_min, sc.limits.airspeed_max];
-    (air.airspeed, ground_speeds(e, w, limits))
+    let root = |va| ground_speed_for_airspeed(va, chi, &sc.wind);
+    // a crosswind above v_min makes every airspeed exceed it; one above
+    // v_max leaves no ground speed
+    let lo = root(sc.limits.airspeed_min).unwrap_or(0.0).max(0.0);
+    let hi = root(sc.limits.airspeed_max).unwrap_or(f64::NAN);
+    (air.airspeed, [lo, hi])
 }
 
 /// The stall speed at the minimum load factor \[m/s\]:

@@ -136,6 +136,18 @@ pub fn ground_velocity(airspeed: f64, heading: f64, flight_path: f64, w: &Wind) 
     ]
 }
 
+/// The ground speed \[m/s\] of level flight along course `course` \[rad\]
+/// whose airspeed in the horizontal wind of `w` is `airspeed`: the forward
+/// root of `|v e - w| = v_a`, `v = w.e + sqrt((w.e)^2 - |w|^2 + v_a^2)`
+/// (the nose forwards; the other root has the air velocity against the
+/// ground velocity). `None` when the crosswind exceeds `airspeed`.
+pub fn ground_speed_for_airspeed(airspeed: f64, course: f64, w: &Wind) -> Option<f64> {
+    let along = w.north * libm::cos(course) + w.east * libm::sin(course);
+    let cross2 = w.north * w.north + w.east * w.east - along * along;
+    let d = airspeed * airspeed - cross2;
+    (d >= 0.0).then(|| along + libm::sqrt(d))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
