@@ -13,7 +13,7 @@
 //! in the terms of the family's table.
 
 use crate::error::Error;
-use crate::overrides::{Caller, Overrides};
+use crate::overrides::{Caller, Overrides, Precheck};
 use crate::scenario_file::{ScenarioFile, SegmentEntry};
 use crate::solve::solve_scenario;
 use rand_chacha::ChaCha8Rng;
@@ -258,8 +258,10 @@ pub fn run(case: Case) -> Result<Outcome, Error> {
         .filter(|c| c.verdict == Verdict::Warning)
         .map(|c| c.kind)
         .collect();
+    // assessed above: the solve need not assess again
     let overrides = Overrides {
         threads: Some(1),
+        precheck: Precheck::Skip,
         ..Overrides::default()
     };
     let text = case.file.to_toml();

@@ -167,8 +167,15 @@ fn describe_road(sc: &Scenario, c: &Check) -> String {
 /// check (exit 2: the scenario is rejected before solving).
 pub fn precheck(sc: &Scenario, name: &str, k_aggr: f64) -> Result<Assessment, Error> {
     let a = assess(sc, k_aggr);
+    refuse_failed(sc, name, k_aggr, &a)?;
+    Ok(a)
+}
+
+/// The error that lists every failed check of `a`, the assessment of `sc`
+/// (named `name`) at `k_aggr`; `Ok` if none failed.
+pub fn refuse_failed(sc: &Scenario, name: &str, k_aggr: f64, a: &Assessment) -> Result<(), Error> {
     if a.passed() {
-        return Ok(a);
+        return Ok(());
     }
     let reasons: Vec<String> = a.failures().map(|c| describe(sc, k_aggr, c)).collect();
     Err(Error::Infeasible {

@@ -3,7 +3,7 @@
 use rdv_cli::args::{CheckArgs, ScenarioArgs};
 use rdv_cli::error::Error;
 use rdv_cli::overrides::{check_kaggr, Caller};
-use rdv_cli::precheck::{describe, precheck};
+use rdv_cli::precheck::{describe, refuse_failed};
 use rdv_cli::scenario_file::{builtin_text, renamed, ScenarioFile};
 use rdv_core::assessment::{assess, Verdict};
 use rdv_core::problem::Problem;
@@ -46,6 +46,6 @@ pub fn check(a: CheckArgs) -> Result<ExitCode, Error> {
         f.name,
         lines.trim_end()
     );
-    precheck(&core, &f.name, k)?;
+    refuse_failed(&core, &f.name, k, &assessment)?;
     Ok(ExitCode::SUCCESS)
 }
