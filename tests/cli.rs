@@ -38,7 +38,7 @@ fn newcomer_solve_writes_progress_summary_and_log() {
     assert_exit_ok(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stdout.contains(": converged in 9 iterations ("), "{stdout}");
+    assert!(stdout.contains(": converged in 7 iterations ("), "{stdout}");
     assert!(
         stdout.contains("the UAV lands on the UGV 62.1 s after"),
         "{stdout}"

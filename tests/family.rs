@@ -13,6 +13,7 @@
 
 use rdv_cli::certify::{CertifyOptions, Verdict};
 use rdv_cli::family::{case, run, Finding};
+use rdv_cli::scenario_file::InitialTrajectory;
 use rdv_core::pronto::Status;
 
 const SEED: u64 = 22;
@@ -75,4 +76,30 @@ fn a_case_is_the_same_whenever_it_is_drawn() {
     assert_eq!(a.file, b.file);
     assert_eq!(a.k_aggr.to_bits(), b.k_aggr.to_bits());
     assert_ne!(case(SEED, 8, 0.1).unwrap().file, a.file);
+}
+
+/// Solves case 53 of seed 22 (four arcs, 6.2 m/s of wind, from 25 m) at
+/// `dt = 0.1` from the initial trajectory `initial`, with an iteration
+/// budget: its status and iterations.
+fn case_53(initial: InitialTrajectory) -> (Status, usize) {
+    let mut c = case(SEED, 53, 0.1).unwrap();
+    c.file.solver.max_time_s = None;
+    c.file.solver.max_iterations = 100;
+    c.file.solver.initial = initial;
+    let o = run(c).unwrap();
+    let sol = o.solution.unwrap();
+    (sol.outcome.status, sol.outcome.iterations)
+}
+
+#[test]
+fn a_curved_road_converges_from_the_projected_desired_curve() {
+    // the projection of the desired curve follows the road; the straight
+    // flight of model.md §8 leaves the UAV far off it after the first arc,
+    // and the continuation spends its budget pulling it back
+    // (docs/envelope.md: 36 against 187 iterations)
+    let (status, iterations) = case_53(InitialTrajectory::Projected);
+    assert_eq!(status, Status::Converged, "{iterations} iterations");
+    assert!(iterations <= 50, "{iterations} iterations");
+    let (status, iterations) = case_53(InitialTrajectory::Straight);
+    assert_ne!(status, Status::Converged, "{iterations} iterations");
 }

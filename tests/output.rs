@@ -26,7 +26,7 @@ fn the_summary_says_what_was_solved_when_they_meet_and_what_limited_it() {
     );
     assert!(lines[0]
         .starts_with("result     straight scenario, k_aggr = 0.5 (0 gentle, 1 aggressive): "));
-    assert!(lines[0].contains("converged in 9 iterations ("));
+    assert!(lines[0].contains("converged in 7 iterations ("));
     assert!(lines[1].contains("62.1 s after the manoeuvre starts"));
     assert!(lines[1].contains("planned to take 61.1 s"));
     assert!(lines[3].contains("every constraint met; at a limit: ground clearance for 3.1 s"));
@@ -57,11 +57,12 @@ fn progress_names_phase_and_stage_of_the_planned_stages() {
         "{err}"
     );
     let rest: Vec<&str> = lines.collect();
-    assert_eq!(rest.len(), 9, "{err}");
+    assert_eq!(rest.len(), 7, "{err}");
+    // the desired curve's projection meets every constraint from the start
     assert!(rest[0].starts_with("optimising   stage 1 of 5  iteration   1"));
-    assert!(rest[0].contains("constraints violated (worst by 82.41 % of its range)"));
-    assert!(rest[8].starts_with("optimising   stage 5 of 5  iteration   9"));
-    assert!(rest[8].ends_with("constraints met"));
+    assert!(rest[0].ends_with("constraints met"), "{err}");
+    assert!(rest[6].starts_with("optimising   stage 5 of 5  iteration   7"));
+    assert!(rest[6].ends_with("constraints met"));
     // the feasibility phase is named when it runs (turn90 has one)
     let (_, _, turn) = run(
         dir.path(),
@@ -74,6 +75,11 @@ fn progress_names_phase_and_stage_of_the_planned_stages() {
         ],
     );
     assert!(turn.contains("\nfeasibility  stage 1 of "), "{turn}");
+    // a violation is named with its share of the range
+    assert!(
+        turn.contains("  constraints violated (worst by 40.03 % of its range)\n"),
+        "{turn}"
+    );
 }
 
 #[test]
@@ -130,7 +136,7 @@ fn inspect_gives_a_verdict_the_summary_in_words_and_the_whole_stored_summary() {
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("verdict    valid: a solve's log written by rdv ("));
     assert!(out.contains("1 attached)") || out.contains("1 file attached)"));
-    assert!(out.contains("converged in 9 iterations\n"), "{out}");
+    assert!(out.contains("converged in 7 iterations\n"), "{out}");
     assert!(
         out.contains("/scene") && out.contains(" 1 message\n"),
         "{out}"
@@ -138,7 +144,7 @@ fn inspect_gives_a_verdict_the_summary_in_words_and_the_whole_stored_summary() {
     assert!(!out.contains("1 messages"));
     let json_start = out.find("\n{").unwrap();
     let stored: serde_json::Value = serde_json::from_str(&out[json_start..]).unwrap();
-    assert_eq!(stored["iterations"], 9);
+    assert_eq!(stored["iterations"], 7);
     assert!(stored.get("solve_time_s").is_none());
     assert!(out.contains("wall-clock times and threads are not"));
 }

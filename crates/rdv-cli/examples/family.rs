@@ -8,9 +8,13 @@
 //! `--print N` prints case N's scenario file (and its `k_aggr`), to solve
 //! with `rdv solve --scenario`.
 //!
+//! `--initial straight|projected` chooses the initial trajectory
+//! (`solver.initial`; default `projected`).
+//!
 //!     cargo run --release -p rdv-cli --example family -- --seed 22 --cases 500 --jobs 2
 
 use rdv_cli::family::{case, run, Finding, Outcome};
+use rdv_cli::scenario_file::InitialTrajectory;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,6 +28,7 @@ struct Args {
     csv: Option<String>,
     check_only: bool,
     print: Option<u64>,
+    initial: InitialTrajectory,
 }
 
 fn parse() -> Result<Args, String> {
@@ -35,6 +40,7 @@ fn parse() -> Result<Args, String> {
         csv: None,
         check_only: false,
         print: None,
+        initial: InitialTrajectory::default(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -51,6 +57,13 @@ fn parse() -> Result<Args, String> {
             "--dt" => a.dt = value.parse().map_err(|e| bad(&e))?,
             "--csv" => a.csv = Some(value),
             "--print" => a.print = Some(value.parse().map_err(|e| bad(&e))?),
+            "--initial" => {
+                a.initial = match value.as_str() {
+                    "straight" => InitialTrajectory::Straight,
+                    "projected" => InitialTrajectory::Projected,
+                    _ => return Err(bad(&"allowed: straight, projected")),
+                }
+            }
             _ => return Err(format!("unknown flag {flag}")),
         }
     }
@@ -176,7 +189,12 @@ fn main() {
                 if i >= a.cases {
                     break;
                 }
-                let o = case(a.seed, i, a.dt).and_then(run);
+                let o = case(a.seed, i, a.dt)
+                    .map(|mut c| {
+                        c.file.solver.initial = a.initial;
+                        c
+                    })
+                    .and_then(run);
                 match o {
                     Ok(o) => {
                         eprintln!("{}", row(&o));

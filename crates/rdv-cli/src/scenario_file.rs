@@ -297,6 +297,25 @@ impl From<SecondOrder> for rdv_core::pronto::Curvature {
     }
 }
 
+/// `solver.initial`: the trajectory a cold solve starts from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[allow(missing_docs)]
+pub enum InitialTrajectory {
+    Straight,
+    #[default]
+    Projected,
+}
+
+impl From<InitialTrajectory> for rdv_core::pronto::Initial {
+    fn from(s: InitialTrajectory) -> Self {
+        match s {
+            InitialTrajectory::Straight => Self::Straight,
+            InitialTrajectory::Projected => Self::Projected,
+        }
+    }
+}
+
 /// `[solver]`
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -324,6 +343,8 @@ pub struct SolverSection {
     pub second_order: SecondOrder,
     pub second_order_switch: usize,
     pub first_order_iterations: usize,
+    #[serde(default)]
+    pub initial: InitialTrajectory,
 }
 
 fn finite(key: &str, v: f64) -> Result<f64, Error> {
@@ -547,6 +568,7 @@ impl SolverSection {
             second_order_switch: s.second_order_switch,
             first_order_iterations: s.first_order_iterations,
             warm_start: false,
+            initial: s.initial.into(),
         };
         settings.validate().map_err(Error::from_core)?;
         Ok(settings)

@@ -39,7 +39,7 @@ mod tests;
 pub use environment::{Environment, KnotSweep, KnotWork, Silent};
 pub use real_time::solve_real_time;
 pub use record::{IterationRecord, SolverPhase};
-pub use settings::{Curvature, Settings};
+pub use settings::{Curvature, Initial, Settings};
 pub use status::{FailureSite, Outcome, Status, Timing};
 pub use workspace::{Gain, Knot, Point, Workspace};
 
@@ -156,8 +156,34 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
         }
     }
 
-    /// The initial trajectory of model.md §8 into the workspace.
+    /// The initial trajectory `settings.initial` names into the workspace.
     fn cold_start(&mut self) {
+        self.roll_straight();
+        if self.s.initial == Initial::Projected && !self.project_desired() {
+            self.roll_straight();
+        }
+    }
+
+    /// The desired curve's projection (solver.md §1) into the workspace, by
+    /// the regulator linearised along the desired curve itself; `false` if
+    /// that fails, the knots then holding no trajectory. The first search
+    /// direction computes the regulator along the result.
+    fn project_desired(&mut self) -> bool {
+        for kn in self.knots.iter_mut().take(self.n + 1) {
+            kn.plan = kn.desired;
+        }
+        let ok =
+            self.linearise().is_ok() && self.project_curve(|_, kn| (kn.desired.x, kn.desired.u));
+        if ok {
+            self.accept();
+        }
+        self.linearised = None;
+        self.regulator = None;
+        ok
+    }
+
+    /// The initial trajectory of model.md §8 into the workspace.
+    fn roll_straight(&mut self) {
         let p = self.p;
         let u0 = initial_inputs(&p.model, &p.uav0);
         let knots = &mut *self.knots;

@@ -19,6 +19,19 @@ pub enum Curvature {
     Full,
 }
 
+/// The trajectory a cold solve starts from (solver.md §1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    /// The initial trajectory of model.md §8: the UAV straight and level
+    /// on its initial course, the UGV at constant speed along its road.
+    Straight,
+    /// The desired curve (model.md §7) projected onto the dynamics by the
+    /// regulator linearised along it: the UAV follows the UGV's road and
+    /// the desired descent. Falls back to [`Initial::Straight`] where the
+    /// projection leaves the finite numbers.
+    Projected,
+}
+
 /// Solver settings (solver.md). Defaults serve both scenarios and every `k_aggr`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
@@ -92,6 +105,8 @@ pub struct Settings {
     /// state constraint, the feasibility phase runs first as in a cold
     /// start (solver.md §7).
     pub warm_start: bool,
+    /// The trajectory a cold solve starts from (not a warm start).
+    pub initial: Initial,
 }
 
 impl Default for Settings {
@@ -119,6 +134,7 @@ impl Default for Settings {
             second_order_switch: 2,
             first_order_iterations: 3,
             warm_start: false,
+            initial: Initial::Projected,
         }
     }
 }

@@ -285,3 +285,44 @@ fn newton_model_matches_finite_differences() {
     assert!((d1 - dh).abs() < 1e-5 * dh.abs(), "{d1} vs {dh}");
     assert!((d2 + dh).abs() < 1e-3 * dh.abs(), "{d2} vs {}", -dh);
 }
+
+/// The cold start `initial` on turn90 at `k_aggr = 0.5`: its knots, and the
+/// largest horizontal distance \[m\] between the UAV and the UGV on it.
+fn cold_start_on_turn90(initial: Initial) -> (Problem, vec::Vec<Knot>, f64) {
+    let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
+    let mut knots = vec![Knot::default(); p.knots()];
+    let settings = Settings {
+        initial,
+        ..Settings::default()
+    };
+    {
+        let (mut ws, mut env) = (Workspace::new(&mut knots, &mut []), Silent);
+        check_setup(&p, &settings, &mut ws).unwrap();
+        let mut solver = Pronto::new(&p, &settings, &mut ws, &mut env, None);
+        solver.set_desired();
+        solver.cold_start();
+    }
+    let (ex, ey) = (crate::model::state::EX, crate::model::state::EY);
+    let apart = knots
+        .iter()
+        .map(|kn| kn.plan.x[ex].hypot(kn.plan.x[ey]))
+        .fold(0.0, f64::max);
+    (p, knots, apart)
+}
+
+/// The projected cold start (solver.md §1) is a trajectory of the
+/// discretised dynamics from the initial state, to the bit, and follows
+/// the UGV through its turn, where the straight flight of model.md §8 ends
+/// 1.6 km away.
+#[test]
+fn the_projected_start_is_a_trajectory_that_follows_the_road() {
+    let (p, knots, apart) = cold_start_on_turn90(Initial::Projected);
+    assert_eq!(knots[0].plan.x, p.x0);
+    for w in knots.windows(2) {
+        let next = crate::rk4::step(&p.model, &w[0].plan.x, &w[0].plan.u, p.dt);
+        assert_eq!(next, w[1].plan.x);
+    }
+    let (_, _, straight) = cold_start_on_turn90(Initial::Straight);
+    assert!(straight > 1500.0, "straight flight: {straight} m apart");
+    assert!(apart < 50.0, "projected: {apart} m apart");
+}
