@@ -158,8 +158,8 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
 
     /// The initial trajectory `settings.initial` names into the workspace.
     fn cold_start(&mut self) {
-        self.roll_straight();
-        if self.s.initial == Initial::Projected && !self.project_desired() {
+        let projected = self.s.initial == Initial::Projected && self.project_desired();
+        if !projected {
             self.roll_straight();
         }
     }
