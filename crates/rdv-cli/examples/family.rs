@@ -15,6 +15,7 @@
 
 use rdv_cli::family::{case, run, Finding, Outcome};
 use rdv_cli::scenario_file::InitialTrajectory;
+use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -57,12 +58,11 @@ fn parse() -> Result<Args, String> {
             "--dt" => a.dt = value.parse().map_err(|e| bad(&e))?,
             "--csv" => a.csv = Some(value),
             "--print" => a.print = Some(value.parse().map_err(|e| bad(&e))?),
+            // the scenario files' names for it (`solver.initial`)
             "--initial" => {
-                a.initial = match value.as_str() {
-                    "straight" => InitialTrajectory::Straight,
-                    "projected" => InitialTrajectory::Projected,
-                    _ => return Err(bad(&"allowed: straight, projected")),
-                }
+                let text =
+                    serde::de::value::StrDeserializer::<serde::de::value::Error>::new(&value);
+                a.initial = InitialTrajectory::deserialize(text).map_err(|e| bad(&e))?;
             }
             _ => return Err(format!("unknown flag {flag}")),
         }

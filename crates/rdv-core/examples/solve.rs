@@ -1,7 +1,7 @@
 //! Solve one scenario and print the iteration log: `cargo run --release -p rdv-core --example solve -- straight 0.5`
 //! (`RDV_THREADS=2`: the per-knot work on two threads; `DT=0.05`: another time step;
 //! `INITIAL=straight`: the initial trajectory of model.md §8).
-#![allow(missing_docs, clippy::unwrap_used)]
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{solve, Environment, IterationRecord, Knot, Settings, Workspace};
 use rdv_core::scenario::Scenario;
@@ -49,8 +49,13 @@ fn main() {
         ..Settings::default()
     };
     let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
-    if std::env::var("INITIAL").as_deref() == Ok("straight") {
-        settings.initial = rdv_core::pronto::Initial::Straight;
+    if let Ok(v) = std::env::var("INITIAL") {
+        use rdv_core::pronto::Initial;
+        settings.initial = match v.as_str() {
+            "straight" => Initial::Straight,
+            "projected" => Initial::Projected,
+            _ => panic!("INITIAL={v}: straight or projected"),
+        };
     }
     if let Some(v) = env("EPS0") {
         settings.eps_initial = v;
