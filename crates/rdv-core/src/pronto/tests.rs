@@ -289,6 +289,15 @@ fn newton_model_matches_finite_differences() {
 /// The cold start `initial` on turn90 at `k_aggr = 0.5`: its knots, and the
 /// largest horizontal distance \[m\] between the UAV and the UGV on it.
 fn cold_start_on_turn90(initial: Initial) -> (Problem, vec::Vec<Knot>, f64) {
+    cold_start_spoiled(initial, None)
+}
+
+/// A cold start on turn90, with the desired curve's state `x[i]` at knot
+/// `k` made NaN first when `spoil` is `Some((k, i))`.
+fn cold_start_spoiled(
+    initial: Initial,
+    spoil: Option<(usize, usize)>,
+) -> (Problem, vec::Vec<Knot>, f64) {
     let p = Problem::new(&Scenario::turn90(), 0.5).unwrap();
     let mut knots = vec![Knot::default(); p.knots()];
     let settings = Settings {
@@ -300,6 +309,9 @@ fn cold_start_on_turn90(initial: Initial) -> (Problem, vec::Vec<Knot>, f64) {
         check_setup(&p, &settings, &mut ws).unwrap();
         let mut solver = Pronto::new(&p, &settings, &mut ws, &mut env, None);
         solver.set_desired();
+        if let Some((k, i)) = spoil {
+            solver.knots[k].desired.x[i] = f64::NAN;
+        }
         solver.cold_start();
     }
     let (ex, ey) = (crate::model::state::EX, crate::model::state::EY);
@@ -325,4 +337,18 @@ fn the_projected_start_is_a_trajectory_that_follows_the_road() {
     let (_, _, straight) = cold_start_on_turn90(Initial::Straight);
     assert!(straight > 1500.0, "straight flight: {straight} m apart");
     assert!(apart < 50.0, "projected: {apart} m apart");
+}
+
+/// A projection that is not finite (here from a NaN in the desired curve)
+/// falls back to model.md §8's straight flight, to the bit.
+#[test]
+fn a_failed_projection_falls_back_to_the_straight_flight() {
+    let (_, straight, _) = cold_start_on_turn90(Initial::Straight);
+    for spoil in [(0, 0), (300, 3), (1000, 8)] {
+        let (_, knots, _) = cold_start_spoiled(Initial::Projected, Some(spoil));
+        assert_eq!(knots.len(), straight.len());
+        for (k, (a, b)) in knots.iter().zip(&straight).enumerate() {
+            assert_eq!(a.plan, b.plan, "knot {k}, spoiled at {spoil:?}");
+        }
+    }
 }
