@@ -1,14 +1,15 @@
 //! An offline certificate of a trajectory for the hard-constrained NLP
 //! ([`crate::nlp`]): primal feasibility, first-order optimality with
 //! multipliers fitted to the trajectory alone, and second-order sufficiency
-//! from the inertia of the KKT matrix (sparse `LDL^T` with `faer`).
+//! from the inertia of the KKT matrix (sparse `L B L^T` with Bunch-Kaufman
+//! pivoting by `faer`).
 //!
 //! The certificate uses nothing from the solver that produced the trajectory
 //! (no barrier weights, no costates): it can check PRONTO's output, the
 //! [`polish`](crate::polish)ed one, or a trajectory read from a log.
 
 pub use crate::inertia::Inertia;
-use crate::inertia::{inertia, InertiaError, ZERO_PIVOT};
+use crate::inertia::{inertia, InertiaError, Ordering, ZERO_PIVOT};
 use crate::nlp::{active_rows, stationarity_terms, Derivatives, Entry, Nlp, Trajectory, Values};
 use crate::qp::{solve_qp, QpError};
 use clarabel::algebra::CscMatrix;
@@ -124,7 +125,8 @@ pub struct Stationarity {
 /// only at the smallest `delta` tried.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SecondOrder {
-    /// Positive, negative and zero pivots of the `LDL^T` factorisation.
+    /// Positive, negative and zero eigenvalues of the KKT matrix, from the
+    /// pivot blocks of its `L B L^T` factorisation.
     pub inertia: Option<Inertia>,
     /// The inertia a strict local minimum gives: `(n, m, 0)`.
     pub expected: Inertia,
@@ -446,6 +448,25 @@ pub fn fit_multipliers(
 
 /// The entries of `m` (with `rows` rows) on the selected rows, each row
 /// renumbered by its position in `selected`.
+/// Scales each row of the matrix given by its entries `(row, column,
+/// value)` to unit 2-norm (a zero row stays zero): the same null space, and
+/// one `delta` that means the same for every row of the KKT matrix.
+fn normalise_rows(entries: &mut [Entry], rows: usize) {
+    let mut norm = vec![0.0f64; rows];
+    for &(r, _, v) in entries.iter() {
+        if let Some(n) = norm.get_mut(r) {
+            *n = n.hypot(v);
+        }
+    }
+    for (r, _, v) in entries.iter_mut() {
+        if let Some(&n) = norm.get(*r) {
+            if n > 0.0 {
+                *v /= n;
+            }
+        }
+    }
+}
+
 fn restrict_rows(m: &[Entry], selected: &[usize], rows: usize) -> Vec<Entry> {
     let mut slot = vec![None; rows];
     for (a, &r) in selected.iter().enumerate() {
@@ -548,39 +569,24 @@ fn second_order(
         negative: m,
         zero: 0,
     };
-    let blocks = nlp.hessian_blocks(t, &y.dynamics, &y.constraints);
-    let mut upper: Vec<Entry> = Vec::new();
-    for (k, h) in blocks.iter().enumerate() {
-        for r in 0..NXU {
-            for c in r..NXU {
-                if let (Some(gr), Some(gc)) = (nlp.column(k, r), nlp.column(k, c)) {
-                    if h[(r, c)] != 0.0 || gr == gc {
-                        upper.push((gr, gc, h[(r, c)]));
-                    }
-                }
-            }
-        }
-    }
-    for &(r, c, v) in &d.dynamics_jacobian {
-        upper.push((c, n + r, v));
-    }
-    for (a, c, v) in restrict_rows(&d.constraint_jacobian, &strong, nlp.rows.len()) {
-        upper.push((c, n + me + a, v));
-    }
-    for i in n..n + m {
-        upper.push((i, i, 0.0));
-    }
+    let mut upper = kkt_matrix(nlp, t, d, y, &strong);
+    let first_multiplier = upper.len() - m;
     // A pass is a proof at any delta (on the null space of A the Schur
     // complement is H itself); a failure, or an inaccurate factorisation,
     // may be delta's, so smaller ones are tried in turn.
     let mut last = Err(InertiaError::NotTried);
     let mut used = 0.0;
     for &delta in &options.kkt_regularisation {
-        for e in upper.iter_mut().filter(|e| e.0 >= n && e.0 == e.1) {
+        for e in upper.iter_mut().skip(first_multiplier) {
             e.2 = -delta;
         }
         used = delta;
-        last = inertia(n + m, &upper, ZERO_PIVOT);
+        last = inertia(
+            n + m,
+            &upper,
+            ZERO_PIVOT,
+            Ordering::Stagewise { variables: n },
+        );
         if matches!(&last, Ok(i) if *i == expected) {
             break;
         }
@@ -601,4 +607,44 @@ fn second_order(
             detail: Some(why.to_string()),
         },
     }
+}
+
+/// The upper triangle of the KKT matrix `[H A^T; A 0]` for
+/// [`SecondOrder`]: the Lagrangian Hessian `H`, the rows of `A` (dynamics,
+/// then the `strong` constraints) scaled to unit norm, and the `m` diagonal
+/// entries of the constraint block last (zero, for `-delta` to be set).
+fn kkt_matrix(
+    nlp: &Nlp,
+    t: &Trajectory,
+    d: &Derivatives,
+    y: &Multipliers,
+    strong: &[usize],
+) -> Vec<Entry> {
+    let n = nlp.variables();
+    let me = nlp.equalities();
+    let m = me + strong.len();
+    let blocks = nlp.hessian_blocks(t, &y.dynamics, &y.constraints);
+    let mut hessian: Vec<Entry> = Vec::new();
+    for (k, h) in blocks.iter().enumerate() {
+        for r in 0..NXU {
+            for c in r..NXU {
+                if let (Some(gr), Some(gc)) = (nlp.column(k, r), nlp.column(k, c)) {
+                    if h[(r, c)] != 0.0 || gr == gc {
+                        hessian.push((gr, gc, h[(r, c)]));
+                    }
+                }
+            }
+        }
+    }
+    let mut jacobian = d.dynamics_jacobian.clone();
+    jacobian.extend(
+        restrict_rows(&d.constraint_jacobian, strong, nlp.rows.len())
+            .into_iter()
+            .map(|(a, c, v)| (me + a, c, v)),
+    );
+    normalise_rows(&mut jacobian, m);
+    let mut upper = hessian;
+    upper.extend(jacobian.iter().map(|&(r, c, v)| (c, n + r, v)));
+    upper.extend((n..n + m).map(|i| (i, i, 0.0)));
+    upper
 }

@@ -410,9 +410,10 @@ pub fn stationarity_terms(d: &Derivatives, y_eq: &[f64], y_in: &[f64]) -> (Vec<f
     (r, scale)
 }
 
-/// `max |v_i|` (0 for an empty `v`).
+/// `max |v_i|` (0 for an empty `v`, NaN if any `v_i` is NaN, so that a
+/// failed solve never passes a test of its residual).
 pub fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    rdv_core::solution::max_abs(v.iter().copied())
 }
 
 /// The inequality rows with `c >= -tolerance`: those that may carry a multiplier.

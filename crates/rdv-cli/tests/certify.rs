@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use rdv_cli::certify::{certify, CertifyOptions, Inertia, Verdict};
-use rdv_cli::inertia::{inertia, InertiaError};
+use rdv_cli::inertia::{inertia, InertiaError, Ordering};
 use rdv_cli::nlp::{Entry, Nlp, Trajectory};
 use rdv_cli::overrides::{Caller, Overrides};
 use rdv_cli::polish::{PolishOptions, PolishStatus};
@@ -168,7 +168,7 @@ fn upper_of(m: &[Vec<f64>]) -> Vec<Entry> {
 }
 
 fn inertia_of(m: &[Vec<f64>]) -> Inertia {
-    inertia(m.len(), &upper_of(m), 1e-12).unwrap()
+    inertia(m.len(), &upper_of(m), 1e-12, Ordering::Amd).unwrap()
 }
 
 fn known(positive: usize, negative: usize, zero: usize) -> Inertia {
@@ -195,19 +195,26 @@ fn inertia_of_small_matrices_with_known_inertia() {
         inertia_of(&[vec![1.0, 2.0], vec![2.0, 1.0]]),
         known(1, 1, 0)
     );
-    // [[1, 1], [1, 1]]: eigenvalues 2 and 0; without pivoting the zero pivot
-    // is met, and no inertia is claimed
+    // [[0, 1], [1, 0]]: eigenvalues 1 and -1; a zero diagonal, which a
+    // factorisation without pivoting cannot start on (a 2x2 pivot)
+    assert_eq!(
+        inertia_of(&[vec![0.0, 1.0], vec![1.0, 0.0]]),
+        known(1, 1, 0)
+    );
+    // [[1, 1], [1, 1]]: eigenvalues 2 and 0; the factors meet an exactly
+    // zero pivot, cannot solve, and no inertia is claimed
     let singular = [vec![1.0, 1.0], vec![1.0, 1.0]];
-    let err = inertia(2, &upper_of(&singular), 1e-12).unwrap_err();
-    assert!(matches!(err, InertiaError::BrokeDown(_)), "{err}");
-    assert!(err.to_string().contains("broke down"), "{err}");
+    let err = inertia(2, &upper_of(&singular), 1e-12, Ordering::Amd).unwrap_err();
+    assert!(matches!(err, InertiaError::Unstable(_)), "{err}");
+    assert!(err.to_string().contains("singular"), "{err}");
     // a pivot within the zero tolerance (of the equilibrated matrix) counts
     // as zero: eigenvalues about 2 and 5e-16
     assert_eq!(
         inertia(
             2,
             &upper_of(&[vec![1.0, 1.0], vec![1.0, 1.0 + 1e-15]]),
-            1e-12
+            1e-12,
+            Ordering::Amd,
         )
         .unwrap(),
         known(1, 0, 1)
@@ -257,15 +264,49 @@ fn inertia_agrees_with_eigenvalues_on_random_matrices() {
             eig.iter().filter(|l| **l < 0.0).count(),
             0,
         );
-        // without pivoting the factorisation may refuse (unstable): never a wrong answer
-        if let Ok(i) = inertia(n, &upper_of(&m), 1e-12) {
-            assert_eq!(i, expect, "case {case}: {m:?}");
+        // with Bunch-Kaufman pivoting every such matrix is factorised
+        let i = inertia(n, &upper_of(&m), 1e-12, Ordering::Amd);
+        assert_eq!(i, Ok(expect), "case {case}: {m:?}");
+    }
+}
+
+#[test]
+fn inertia_of_saddle_point_matrices_with_zero_diagonals() {
+    // KKT [[H, A^T], [A, 0]] with H = diag(h) and A = [I I] (n = 2 m): the
+    // null space of A is {(z, -z)}, the reduced Hessian diag(h_i + h_{m+i}),
+    // and the inertia (positives of the reduced Hessian + m, negatives + m, 0).
+    // Every diagonal entry of the constraint block is zero.
+    let mut rng = Lcg(11);
+    for case in 0..50 {
+        let m = 1 + case % 9;
+        let n = 2 * m;
+        let h: Vec<f64> = (0..n).map(|_| 4.0 * rng.next()).collect();
+        let reduced: Vec<f64> = (0..m).map(|i| h[i] + h[m + i]).collect();
+        if reduced.iter().any(|r| r.abs() < 1e-3) {
+            continue;
+        }
+        let mut kkt = vec![vec![0.0; n + m]; n + m];
+        for (i, hi) in h.iter().enumerate() {
+            kkt[i][i] = *hi;
+        }
+        for i in 0..m {
+            for j in [i, m + i] {
+                kkt[n + i][j] = 1.0;
+                kkt[j][n + i] = 1.0;
+            }
+        }
+        let positive = reduced.iter().filter(|r| **r > 0.0).count();
+        let expect = known(positive + m, m - positive + m, 0);
+        for ordering in [Ordering::Amd, Ordering::Stagewise { variables: n }] {
+            let i = inertia(n + m, &upper_of(&kkt), 1e-12, ordering);
+            assert_eq!(i, Ok(expect), "case {case}, {ordering:?}: h = {h:?}");
         }
     }
 }
 
-fn straight(k: f64) -> Solution {
-    let (file, _) = ScenarioFile::builtin("straight").unwrap();
+/// The built-in scenario `name` solved at `k`.
+fn solved(name: &str, k: f64) -> Solution {
+    let (file, _) = ScenarioFile::builtin(name).unwrap();
     solve_scenario(
         &file,
         "",
@@ -279,7 +320,7 @@ fn straight(k: f64) -> Solution {
 
 #[test]
 fn polished_straight_is_certified_and_perturbations_are_not() {
-    let mut sol = straight(0.5);
+    let mut sol = solved("straight", 0.5);
     let pronto_cost = sol.outcome.cost;
     let options = CertifyOptions::default();
     // PRONTO's barrier optimum is feasible but, interior, not the hard-constrained optimum
@@ -365,16 +406,7 @@ fn polished_straight_is_certified_and_perturbations_are_not() {
 
 #[test]
 fn turn90_is_reported_infeasible_where_its_start_forces_it() {
-    let (file, _) = ScenarioFile::builtin("turn90").unwrap();
-    let mut sol = solve_scenario(
-        &file,
-        "",
-        0.5,
-        &Overrides::default(),
-        Caller::CommandLine,
-        &mut |_| {},
-    )
-    .unwrap();
+    let mut sol = solved("turn90", 0.5);
     let cert = sol.certify(&CertifyOptions::default()).clone();
     assert_eq!(cert.verdict, Verdict::Infeasible);
     assert_eq!(cert.violations.len(), 1, "{:?}", cert.violations);
@@ -463,4 +495,32 @@ fn polish_moves_only_the_forced_bounds_and_improves_on_pronto() {
         .violations
         .iter()
         .all(|v| v.constraint == "airspeed_max" && v.last_time_s < 3.0));
+}
+
+/// Issue 22's second-order check on turn90: after two SQP iterations of the
+/// polish (against the problem with the forced airspeed bound moved),
+/// 1,500+ constraints are strongly active and the KKT matrix has 30,000
+/// rows; the stagewise `L B L^T` reads its inertia, and it is a strict
+/// local minimum's.
+#[test]
+fn turn90s_polished_trajectory_passes_the_second_order_check() {
+    let mut sol = solved("turn90", 0.5);
+    sol.polish(&PolishOptions {
+        max_iterations: 2,
+        ..PolishOptions::default()
+    });
+    sol.certify(&CertifyOptions::default());
+    let cert = sol.certificate_relaxed.as_ref().unwrap();
+    let st = cert.stationarity.as_ref().unwrap();
+    assert!(st.strongly_active > 1200, "{st:?}");
+    let so = cert.second_order.as_ref().unwrap();
+    assert!(so.detail.is_none(), "{so:?}");
+    assert_eq!(so.inertia, Some(so.expected), "{so:?}");
+    assert!(so.passed && so.expected.negative > 10_000, "{so:?}");
+    assert_eq!(
+        cert.verdict,
+        Verdict::CertifiedLocalOptimum,
+        "{:?}",
+        cert.reasons
+    );
 }
