@@ -113,7 +113,7 @@ struct Factors {
 /// Inertia of the symmetric `dim x dim` matrix whose upper triangle is
 /// `upper` (entries `(row, column, value)` with `row <= column`, no
 /// duplicates), from the 1x1 and 2x2 pivot blocks of `B` in a sparse
-/// `P M P^T = L B L^T` factorisation (faer, supernodal, AMD ordering,
+/// `P M P^T = L B L^T` factorisation (faer, supernodal, in `ordering`,
 /// Bunch-Kaufman pivoting within each supernode; Sylvester's law of
 /// inertia) of the symmetrically equilibrated matrix (entries at most 1 in
 /// magnitude). Block eigenvalues with `|lambda| <= zero_pivot` count as zero.
