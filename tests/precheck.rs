@@ -202,7 +202,7 @@ fn the_same_arcs_after_a_straight_converge_with_every_constraint_met() {
 
 #[test]
 fn check_prints_every_check_and_the_paper_scenarios_pass() {
-    for (name, warnings) in [("straight", 0), ("turn90", 4)] {
+    for (name, warnings) in [("straight", 0), ("turn90", 3)] {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
         let out = rdv().arg("check").arg(&path).output().unwrap();
@@ -214,5 +214,36 @@ fn check_prints_every_check_and_the_paper_scenarios_pass() {
             "{stdout}"
         );
         assert_eq!(stdout.matches("\n  warning ").count(), warnings, "{stdout}");
+    }
+}
+
+/// The envelope family's case 181 as first generated (242 m, `s_f` 2775 m,
+/// 0.6 m/s of sinking air, `k_aggr` 0.97): the pre-check used to count the
+/// sinking air as carrying the UAV
+/// down and passed its descent (-2.41 deg of air-mass path against a
+/// -3.31 deg glide), yet its optimum glides at zero thrust in S-turns for
+/// 205 s. model.md §2 keeps no air-mass sink: the solves with the vertical
+/// wind at +0.6, 0 and -0.6 m/s all do (docs/envelope.md). The check now
+/// warns in every one.
+#[test]
+fn a_descent_steeper_than_the_models_glide_warns_whatever_the_vertical_wind() {
+    use rdv_core::assessment::{assess, CheckKind, Verdict};
+    let mut case = rdv_cli::family::case(22, 181, 0.1).unwrap();
+    case.file.manoeuvre.descent_distance_max_m = 2774.7269949326114;
+    for down in [case.file.wind.down_m_s, 0.0, -case.file.wind.down_m_s] {
+        let mut file = case.file.clone();
+        file.wind.down_m_s = down;
+        let (core, _) = file.to_core().unwrap();
+        let a = assess(&core, case.k_aggr);
+        assert!(a.passed(), "{down}: {a:?}");
+        let c = a
+            .checks
+            .iter()
+            .find(|c| c.kind == CheckKind::DescentInWind)
+            .unwrap();
+        assert_eq!(c.verdict, Verdict::Warning, "{down}: {c:?}");
+        // -4.51 deg asked over the ground, -3.31 deg of glide at 15.2 m/s
+        assert!((c.value.to_degrees() + 4.51).abs() < 0.01, "{c:?}");
+        assert!((c.allowed[0].to_degrees() + 3.31).abs() < 0.05, "{c:?}");
     }
 }

@@ -86,15 +86,16 @@ fn describe_flight(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
             sc.s_f
         ),
         CheckKind::DescentInWind if pass => format!(
-            "the desired descent asks {:.2} deg of air-mass flight path, within the zero-thrust glide of {:.2} deg",
-            v * DEG,
-            lo * DEG
-        ),
-        CheckKind::DescentInWind => format!(
-            "the desired descent asks {:.2} deg of air-mass flight path in this wind, steeper than the zero-thrust glide of {:.2} deg at that airspeed: the UAV cannot descend as planned and the plan lags the desired curve (zero thrust flies {:.2} deg over the ground there; a lower k_aggr, a longer manoeuvre.descent_distance_max_m or a headwind would help)",
+            "the desired descent at {:.2} deg is within the zero-thrust glide of {:.2} deg at {:.1} m/s of airspeed",
             v * DEG,
             lo * DEG,
-            c.fix[0] * DEG
+            c.fix[0]
+        ),
+        CheckKind::DescentInWind => format!(
+            "the desired descent at {:.2} deg is steeper than the zero-thrust glide of {:.2} deg at {:.1} m/s of airspeed in this wind: the UAV cannot descend as planned but by shedding energy in turns, and the plan lags the desired curve or weaves (a lower k_aggr, a longer manoeuvre.descent_distance_max_m or a headwind would help)",
+            v * DEG,
+            lo * DEG,
+            c.fix[0]
         ),
         CheckKind::HeightLoss if pass => format!(
             "height to lose {v:.0} m within the {hi:.0} m the steepest zero-thrust sink loses in the horizon"

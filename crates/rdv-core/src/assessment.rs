@@ -44,20 +44,20 @@ pub enum CheckKind {
     /// steeper than the flight-path bound, the start height cannot be lost
     /// along the planned descent (fails). `fix`: the range of `s_f` \[m\].
     Descent,
-    /// The air-mass flight path angle the desired descent asks in the
-    /// wind, at its start and its middle (the steeper against its glide)
-    /// \[rad\]:
-    /// steeper than the zero-thrust glide at that airspeed, the UAV cannot
-    /// descend as planned and the plan lags the desired curve (a
-    /// warning; a tailwind flattens the glide over the ground). `allowed`:
-    /// the glide angle there; `fix`: the steepest ground flight path angle
-    /// zero thrust flies there.
+    /// The ground flight path angle `gamma_d` the desired descent asks
+    /// \[rad\], against the zero-thrust glide of model.md §2 at the
+    /// airspeed of its start and of its middle in the wind (the point of
+    /// the shallower glide): steeper than that glide, the UAV cannot descend as
+    /// planned without shedding energy in turns, and the plan lags the
+    /// desired curve or weaves (a warning). `allowed`: the glide angle
+    /// there; `fix[0]`: the airspeed there \[m/s\].
     DescentInWind,
-    /// The height to lose \[m\] (less what speeding up to `v_max` absorbs):
-    /// above what the steepest sink at zero thrust (any airspeed in the
-    /// limits, the load factor at its maximum, the vertical wind) loses
-    /// within the horizon, no trajectory reaches the ground in time
-    /// (fails). `fix`: the range of the horizon `T` \[s\].
+    /// The height to lose \[m\] (less what speeding up to `v_max` downwind
+    /// absorbs): above what the steepest sink at zero thrust of model.md §2
+    /// (any airspeed in the limits, the load factor at its maximum, the
+    /// ground speed at its largest) loses within the horizon, no trajectory
+    /// reaches the ground in time (fails). `fix`: the range of the horizon
+    /// `T` \[s\].
     HeightLoss,
     /// The horizon `T` \[s\]: it must cover `t_m + T_r,d +`
     /// [`HORIZON_MARGIN`] (fails). `fix`: the range of `T`.
@@ -247,16 +247,17 @@ fn descent(sc: &Scenario, d: &Descent, k_aggr: f64) -> Check {
     }
 }
 
-/// The air-mass flight path angle \[rad\] of flying ground speed `v` along
-/// `chi` at ground flight path angle `gamma`, its zero-thrust glide angle,
-/// and the ground angle that glide gives.
-fn in_wind(sc: &Scenario, v: f64, chi: f64, gamma: f64) -> (f64, f64, f64) {
-    let air = air_data(v, chi, gamma, &sc.wind);
-    let glide = glide_angle(&sc.uav, air.airspeed);
-    // v sin(gamma_g) = v_a sin(gamma_a) - w_z (model.md §2's triangle)
-    let ground =
-        libm::asin(((air.airspeed * libm::sin(glide) - sc.wind.down) / v).clamp(-1.0, 1.0));
-    (air.flight_path, glide, ground)
+/// The airspeed \[m/s\] of flying ground speed `v` along `chi` at ground
+/// flight path angle `gamma`, and the ground flight path angle \[rad\] of
+/// the steady zero-thrust glide there in model.md §2: drag and thrust act
+/// along the ground velocity, so the steady zero-thrust flight has
+/// `sin gamma = -D / (m g)` with level-flight lift, the
+/// [`glide_angle`] of that airspeed (small-angle form). The wind enters
+/// only through the airspeed: a tailwind flattens the glide by slowing
+/// the air over the wing, and a vertical wind does not carry the UAV.
+fn in_wind(sc: &Scenario, v: f64, chi: f64, gamma: f64) -> (f64, f64) {
+    let airspeed = air_data(v, chi, gamma, &sc.wind).airspeed;
+    (airspeed, glide_angle(&sc.uav, airspeed))
 }
 
 fn descent_in_wind(sc: &Scenario, d: &Descent) -> Check {
@@ -266,35 +267,39 @@ fn descent_in_wind(sc: &Scenario, d: &Descent) -> Check {
     let s_middle = s_start + 0.5 * d.s_r;
     let start = (sc.v0, sc.path.heading_at(s_start));
     let middle = (0.5 * (sc.v0 + sc.v_f), sc.path.heading_at(s_middle));
-    // the point whose asked angle is steepest against its glide
-    let mut worst = (f64::INFINITY, 0.0, 0.0, 0.0);
+    // the point of the shallower glide
+    let mut worst = (f64::INFINITY, 0.0, 0.0);
     for (v, chi) in [start, middle] {
-        let (asked, glide, ground) = in_wind(sc, v, chi, d.gamma_d);
-        if asked - glide < worst.0 {
-            worst = (asked - glide, asked, glide, ground);
+        let (airspeed, glide) = in_wind(sc, v, chi, d.gamma_d);
+        if d.gamma_d - glide < worst.0 {
+            worst = (d.gamma_d - glide, glide, airspeed);
         }
     }
-    let (_, asked, glide, ground) = worst;
+    let (_, glide, airspeed) = worst;
     let allowed = [glide, 0.0];
     Check {
         kind: CheckKind::DescentInWind,
-        verdict: verdict(asked, allowed, Verdict::Warning),
-        value: asked,
+        verdict: verdict(d.gamma_d, allowed, Verdict::Warning),
+        value: d.gamma_d,
         allowed,
         segment: None,
-        fix: [ground, 0.0],
+        fix: [airspeed, 0.0],
     }
 }
 
 /// Airspeeds over which the steepest sink is sought.
 const SINK_SAMPLES: usize = 32;
 
-/// The fastest descent at zero thrust \[m/s\]: over airspeeds in the
-/// limits, `v_a D / (m g)` with the lift of the maximum load factor (its
-/// induced drag the most a wings-level UAV can make), plus the downward wind.
+/// The fastest descent at zero thrust \[m/s\] in model.md §2, where the
+/// specific energy `v^2 / 2 + g h` of the ground speed `v` changes at
+/// `v (T - D) / m`: over airspeeds in the limits, `v D / (m g)` with the
+/// lift of the maximum load factor (its induced drag the most a
+/// wings-level UAV can make) and the ground speed at its largest,
+/// `v_a + |w|` (downwind). A vertical wind does not carry the UAV there.
 fn steepest_sink(sc: &Scenario) -> f64 {
     let (u, l) = (&sc.uav, &sc.limits);
     let w = u.mass * u.gravity;
+    let wind = libm::sqrt(sc.wind.speed_squared());
     let mut best = 0.0f64;
     for i in 0..=SINK_SAMPLES {
         let va =
@@ -302,18 +307,18 @@ fn steepest_sink(sc: &Scenario) -> f64 {
         let q = 0.5 * u.air_density * va * va * u.wing_area;
         let cl = (l.load_factor_max * w / q).min(l.lift_coefficient_max);
         let drag = q * (u.drag_zero_lift + u.drag_induced * cl * cl);
-        best = best.max(va * drag / w);
+        best = best.max((va + wind) * drag / w);
     }
-    best + sc.wind.down
+    best
 }
 
 fn height_loss(sc: &Scenario, k_aggr: f64) -> Check {
     let g = sc.uav.gravity;
     let a = &sc.uav0;
-    let va0 = air_data(a.speed, a.course, a.flight_path, &sc.wind).airspeed;
-    let vmax = sc.limits.airspeed_max;
-    // speeding up to v_max turns height into speed: no drag needed for it
-    let absorbed = (0.5 * (vmax * vmax - va0 * va0) / g).max(0.0);
+    // speeding up to the fastest ground speed, v_max downwind, turns
+    // height into speed: no drag needed for it
+    let vmax = sc.limits.airspeed_max + libm::sqrt(sc.wind.speed_squared());
+    let absorbed = (0.5 * (vmax * vmax - a.speed * a.speed) / g).max(0.0);
     let to_lose = -a.position[2] - absorbed;
     let sink = steepest_sink(sc);
     let t = sc.horizon_time(k_aggr);

@@ -66,20 +66,77 @@ fn a_tailwind_flattens_the_glide_and_the_descent_asked_warns() {
     let a = assess(&sc, 0.9);
     let w = check(&a, CheckKind::DescentInWind);
     assert_eq!(w.verdict, Verdict::Warning, "{w:?}");
-    // about 6 deg of air-mass descent asked where the glide gives about 3
-    assert!(w.value < -0.09 && w.allowed[0] > -0.07, "{w:?}");
-    // into the same wind from the paper's 50 m the descent is a glide
-    let mut sc = tailwind(-5.7);
-    assert_eq!(
-        check(&assess(&sc, 0.5), CheckKind::DescentInWind).verdict,
-        Verdict::Pass
-    );
-    // and with it behind, even from 50 m, it is not
-    sc = tailwind(5.7);
-    assert_eq!(
-        check(&assess(&sc, 0.5), CheckKind::DescentInWind).verdict,
-        Verdict::Warning
-    );
+    // about 4.5 deg asked over the ground where the slow air over the wing
+    // (about 12 m/s at the descent's middle) glides at about 3.1 deg
+    assert_eq!(w.value, sc.descent(0.9).gamma_d);
+    assert!(w.value < -0.078 && w.allowed[0] > -0.056, "{w:?}");
+    assert!((w.fix[0] - 12.1).abs() < 0.3, "{w:?}");
+    // into the same wind the air over the wing is faster and its glide
+    // steeper: the descent is a glide
+    sc.wind = tailwind(-5.7).wind;
+    let into = check(&assess(&sc, 0.9), CheckKind::DescentInWind);
+    assert_eq!(into.verdict, Verdict::Pass, "{into:?}");
+}
+
+/// The steady zero-thrust flight path \[rad\] of model.md §2 at ground speed
+/// `v` along `chi` in `wind`, wings level: `dv/dt = 0` with the lift of
+/// `d gamma / dt = 0`, by bisection.
+fn steady_glide(sc: &Scenario, v: f64, chi: f64) -> f64 {
+    let u = &sc.uav;
+    let dv = |gamma: f64| {
+        let va = air_data(v, chi, gamma, &sc.wind).airspeed;
+        let q = 0.5 * u.air_density * va * va * u.wing_area;
+        let cl = u.mass * u.gravity * libm::cos(gamma) / q;
+        let (dv, dgamma, _) = crate::model::uav_rates(u, &sc.wind, v, gamma, chi, 0.0, 0.0, cl);
+        assert!(dgamma.abs() < 1e-12, "{dgamma}");
+        dv
+    };
+    let (mut lo, mut hi) = (-0.3, 0.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        // steeper than the glide, gravity outruns the drag: dv > 0
+        if dv(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn the_glide_is_the_models_steady_zero_thrust_flight_and_ignores_vertical_wind() {
+    let chi = FRAC_PI_4;
+    for (along, down) in [
+        (0.0, 0.0),
+        (5.7, -1.0),
+        (5.7, 1.0),
+        (-5.7, 0.6),
+        (-5.7, -0.6),
+    ] {
+        let mut sc = tailwind(along);
+        sc.wind.down = down;
+        for v in [14.0, 18.0, 22.0] {
+            let exact = steady_glide(&sc, v, chi);
+            let (airspeed, glide) = in_wind(&sc, v, chi, exact);
+            // the small-angle form, level-flight lift: within 0.03 deg
+            assert!(
+                (glide - exact).abs() < 5e-4,
+                "{along} {down} {v}: {glide} {exact}"
+            );
+            assert!(airspeed > 8.0);
+            // the vertical wind moves the glide only through the airspeed:
+            // under 0.2 deg for 1 m/s, where carrying the UAV with the air
+            // would move it by 4 deg at 14 m/s
+            sc.wind.down = 0.0;
+            let still = steady_glide(&sc, v, chi);
+            sc.wind.down = down;
+            assert!(
+                (exact - still).abs() < 3e-3,
+                "{along} {down} {v}: {exact} {still}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -96,6 +153,28 @@ fn a_height_no_glide_can_lose_within_the_horizon_fails() {
     let sink = steepest_sink(&sc);
     assert!(sink > 1.0 && sink < 2.5, "{sink}");
     assert!((h.fix[0] - h.value / sink).abs() < 1e-9);
+}
+
+#[test]
+fn a_vertical_wind_neither_helps_nor_hinders_the_height_loss() {
+    // model.md §2 keeps no air-mass sink: only the ground speed's energy
+    // changes by drag. The envelope family's 43 starts that this check
+    // refused in rising air were refused by a sink it counted wrongly.
+    let mut sc = Scenario::straight();
+    sc.uav0.position[2] = -300.0;
+    sc.s_f = 3442.0;
+    let still = check(&assess(&sc, 0.5), CheckKind::HeightLoss);
+    assert_eq!(still.verdict, Verdict::Pass, "{still:?}");
+    let mut bounds = [0.0; 2];
+    for (bound, down) in bounds.iter_mut().zip([-1.0, 1.0]) {
+        sc.wind.down = down;
+        let h = check(&assess(&sc, 0.5), CheckKind::HeightLoss);
+        assert_eq!(h.verdict, Verdict::Pass, "{down}: {h:?}");
+        // the bound grows with |w| (the fastest ground speed), not with w_z
+        assert!(h.allowed[1] >= still.allowed[1], "{down}: {h:?} {still:?}");
+        *bound = h.allowed[1];
+    }
+    assert_eq!(bounds[0], bounds[1]);
 }
 
 #[test]
