@@ -170,8 +170,13 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
     f.ugv.speed_m_s = v;
     f.manoeuvre.cruise_speed_m_s = v;
     f.manoeuvre.start_time_s = uniform(&mut rng, 0.0, 100.0);
-    // the gentlest descent at 5 deg at most, within the 6 deg bound
-    f.manoeuvre.descent_distance_max_m = 2000f64.max(height / 5f64.to_radians().sin());
+    // the gentlest descent (k_aggr = 0) at 3 deg at most: within the
+    // zero-thrust glide of model.md §2 at every airspeed in the limits
+    // (3.13 deg at 12 m/s). At 5 deg, as the family first had it, every
+    // start above 174 m asked a gentlest descent steeper than gamma_1 (the
+    // glide at v_max, 4.50 deg), so that no k_aggr asked one zero thrust
+    // can fly without turns (docs/envelope.md)
+    f.manoeuvre.descent_distance_max_m = 2000f64.max(height / 3f64.to_radians().sin());
     let k_aggr = uniform(&mut rng, 0.0, 1.0);
     let road = match rng.next_u64() % 10 {
         0..=1 => Road::Straight,
