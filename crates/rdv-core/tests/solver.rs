@@ -46,25 +46,37 @@ fn check_case(sc: &Scenario, k_aggr: f64, forced: bool) -> Solved {
     s
 }
 
+/// Each paper case with its iteration count today, and 10 % more (one
+/// iteration at least), as an upper bound: a regression guard on the
+/// solver's path (issue 27), not a timing. The counts were measured with
+/// the default settings on 2026-12-18 (`rdv solve --scenario
+/// scenarios/NAME.toml --kaggr K`).
 macro_rules! case {
-    ($name:ident, $sc:expr, $k:expr, $forced:expr) => {
+    ($name:ident, $sc:ident, $i:expr, $forced:expr, $today:ident) => {
         #[test]
         fn $name() {
-            check_case(&$sc, $k, $forced);
+            let s = check_case(&Scenario::$sc(), KS[$i], $forced);
+            let (n, today) = (s.outcome.iterations, $today[$i]);
+            assert!(n <= today * 11 / 10 + 1, "{n} iterations, today {today}");
         }
     };
 }
 
-case!(straight_k0, Scenario::straight(), 0.0, false);
-case!(straight_k025, Scenario::straight(), 0.25, false);
-case!(straight_k05, Scenario::straight(), 0.5, false);
-case!(straight_k075, Scenario::straight(), 0.75, false);
-case!(straight_k1, Scenario::straight(), 1.0, false);
-case!(turn90_k0, Scenario::turn90(), 0.0, true);
-case!(turn90_k025, Scenario::turn90(), 0.25, true);
-case!(turn90_k05, Scenario::turn90(), 0.5, true);
-case!(turn90_k075, Scenario::turn90(), 0.75, true);
-case!(turn90_k1, Scenario::turn90(), 1.0, true);
+case!(straight_k0, straight, 0, false, STRAIGHT);
+case!(straight_k025, straight, 1, false, STRAIGHT);
+case!(straight_k05, straight, 2, false, STRAIGHT);
+case!(straight_k075, straight, 3, false, STRAIGHT);
+case!(straight_k1, straight, 4, false, STRAIGHT);
+case!(turn90_k0, turn90, 0, true, TURN90);
+case!(turn90_k025, turn90, 1, true, TURN90);
+case!(turn90_k05, turn90, 2, true, TURN90);
+case!(turn90_k075, turn90, 3, true, TURN90);
+case!(turn90_k1, turn90, 4, true, TURN90);
+
+/// The cases' `k_aggr`, and their iterations today.
+const KS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+const STRAIGHT: [usize; 5] = [8, 8, 7, 16, 18];
+const TURN90: [usize; 5] = [337, 356, 293, 327, 307];
 
 #[test]
 fn newton_decrement_converges_quadratically() {
