@@ -448,6 +448,18 @@ pub fn fit_multipliers(
 
 /// The entries of `m` (with `rows` rows) on the selected rows, each row
 /// renumbered by its position in `selected`.
+fn restrict_rows(m: &[Entry], selected: &[usize], rows: usize) -> Vec<Entry> {
+    let mut slot = vec![None; rows];
+    for (a, &r) in selected.iter().enumerate() {
+        if let Some(s) = slot.get_mut(r) {
+            *s = Some(a);
+        }
+    }
+    m.iter()
+        .filter_map(|&(r, c, v)| slot.get(r).copied().flatten().map(|a| (a, c, v)))
+        .collect()
+}
+
 /// Scales each row of the matrix given by its entries `(row, column,
 /// value)` to unit 2-norm (a zero row stays zero): the same null space, and
 /// one `delta` that means the same for every row of the KKT matrix.
@@ -465,18 +477,6 @@ fn normalise_rows(entries: &mut [Entry], rows: usize) {
             }
         }
     }
-}
-
-fn restrict_rows(m: &[Entry], selected: &[usize], rows: usize) -> Vec<Entry> {
-    let mut slot = vec![None; rows];
-    for (a, &r) in selected.iter().enumerate() {
-        if let Some(s) = slot.get_mut(r) {
-            *s = Some(a);
-        }
-    }
-    m.iter()
-        .filter_map(|&(r, c, v)| slot.get(r).copied().flatten().map(|a| (a, c, v)))
-        .collect()
 }
 
 fn stationarity(

@@ -15,7 +15,7 @@ use faer::{Conj, Mat, Par, Side};
 use serde::Serialize;
 
 /// Inertia of a symmetric matrix: numbers of positive, negative and zero eigenvalues.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Inertia {
     /// Positive eigenvalues.
     pub positive: usize,
@@ -183,11 +183,7 @@ fn diagonal_inertia(dim: usize, upper: &[Entry], zero_pivot: f64) -> Result<Iner
             *d = v;
         }
     }
-    let mut inertia = Inertia {
-        positive: 0,
-        negative: 0,
-        zero: 0,
-    };
+    let mut inertia = Inertia::default();
     for d in diagonal {
         inertia.count(d, zero_pivot);
     }
@@ -315,11 +311,7 @@ fn count_pivots(
     factors: &Factors,
     zero_pivot: f64,
 ) -> Result<Inertia, InertiaError> {
-    let mut inertia = Inertia {
-        positive: 0,
-        negative: 0,
-        zero: 0,
-    };
+    let mut inertia = Inertia::default();
     let mut count = |lambda: f64| inertia.count(lambda, zero_pivot);
     let ends = symbolic
         .supernode_begin()
