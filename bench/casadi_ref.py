@@ -4,7 +4,8 @@ solved by IPOPT (MUMPS, adaptive barrier).
 
 Written from the problem's definition (docs/model.md), not from rdv's code: the same scenario file, the same
 RK4 step with zero-order-hold inputs and `dt`, the same weights, desired curve
-(model.md §7) and initial guess (model.md §8), the constraints of model.md §5 as hard path
+(model.md §7) and, by default, initial guess (model.md §8; `--guess desired`
+starts from the desired curve, as rdv's default projected start does), the constraints of model.md §5 as hard path
 constraints at their knots (input constraints at 0..N-1, state constraints at
 1..N), multiple shooting. When the initial state violates a state constraint
 (turn90 starts above v_max) no trajectory is feasible; the state constraints
@@ -12,10 +13,16 @@ then get L1 slacks with a large weight, the standard exact-penalty way to let
 IPOPT return the least violation.
 
 Prints one JSON object: status, iterations, cost (tracking cost only),
-rendezvous time, worst violation, solver time (the IPOPT call) and the
-time to build the problem.
+rendezvous time, worst violation, solver time (the IPOPT call), the time
+to build the problem and the options it ran with.
 
     python bench/casadi_ref.py scenarios/straight.toml --kaggr 0.5 [--dt 0.1]
+    python bench/casadi_ref.py scenarios/straight.toml --expand --guess desired   # at its best
+
+`--expand` expands the expression graph to SX (nlpsol's `expand`): the
+derivatives are evaluated by CasADi's SX virtual machine instead of MX
+calls, about 1.3x faster per IPOPT iteration here at the price of a
+longer build. docs/performance.md has the options tried and their times.
 """
 
 import argparse
@@ -270,6 +277,14 @@ def main():
     ap.add_argument("--dt", type=float)
     ap.add_argument("--max-iter", type=int, default=3000)
     ap.add_argument("--tol", type=float, default=1e-8)
+    ap.add_argument("--timings", action="store_true", help="print IPOPT's time per function to stderr")
+    ap.add_argument("--expand", action="store_true",
+                    help="expand the expression graph to SX before solving (nlpsol's expand option)")
+    ap.add_argument("--mu-strategy", choices=["adaptive", "monotone"], default="adaptive",
+                    help="IPOPT's barrier update")
+    ap.add_argument("--mu-init", type=float, default=0.1, help="IPOPT's initial barrier parameter")
+    ap.add_argument("--guess", choices=["straight", "desired"], default="straight",
+                    help="initial guess: the straight flight of model.md §8 or the desired curve")
     ap.add_argument("--penalty", type=float, default=1e3,
                     help="weight of the L1 slacks when the start is infeasible")
     args = ap.parse_args()
@@ -311,25 +326,35 @@ def main():
         lbz[NX * (n + 1) + NU * n:] = 0.0
     lbg = np.concatenate([np.zeros(NX * n), -np.inf * np.ones((nci + ncs) * n)])
     ubg = np.zeros(NX * n + (nci + ncs) * n)
-    guess = [xs.T.ravel(order="F"), np.tile(u0, n)]
+    if args.guess == "desired":
+        # the desired curve (model.md §7), x_0 the given initial state
+        xs = xd.copy()
+        xs[0] = x0
+        guess = [xs.T.ravel(order="F"), ud[:n].ravel()]
+    else:
+        guess = [xs.T.ravel(order="F"), np.tile(u0, n)]
     if forced:
         viol = np.maximum(np.array(cs.map(n)(xs[1:].T)), 0.0)
         guess.append(viol.ravel(order="F"))
     z0 = np.concatenate(guess)
     solver = ca.nlpsol("ipopt", "ipopt", {"x": z, "f": objective, "g": g}, {
         "ipopt.linear_solver": "mumps",
-        "ipopt.mu_strategy": "adaptive",
+        "ipopt.mu_strategy": args.mu_strategy,
+        "ipopt.mu_init": args.mu_init,
         "ipopt.tol": args.tol,
         "ipopt.max_iter": args.max_iter,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
+        "expand": args.expand,
     })
     t_build = time.perf_counter() - t_build
     t0 = time.perf_counter()
     sol = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg)
     t_solve = time.perf_counter() - t0
     stats = solver.stats()
+    if args.timings:
+        print({k: v for k, v in stats.items() if k.startswith("t_wall")}, file=sys.stderr)
     zs = np.array(sol["x"]).ravel()
     Xs = zs[: NX * (n + 1)].reshape((n + 1, NX))
     Us = zs[NX * (n + 1): NX * (n + 1) + NU * n].reshape((n, NU))
@@ -364,6 +389,8 @@ def main():
         "knots": n + 1,
         "solve_time_s": t_solve,
         "build_time_s": t_build,
+        "options": {"expand": args.expand, "guess": args.guess, "mu_strategy": args.mu_strategy,
+                    "mu_init": args.mu_init, "tol": args.tol},
     }, sys.stdout)
     print()
 

@@ -3,26 +3,37 @@
 
 For every row (scenario, k_aggr, dt) it runs `rdv solve` and
 `bench/casadi_ref.py` as separate processes on this machine, one after the
-other, and prints a table: solver time (the solver call only) and whole
-process time, iterations, cost, rendezvous time, worst violation, peak
-resident memory, and the time ratios CasADi / rdv. rdv's times are the
-median of `--repeat` runs (5; fastest and slowest in brackets: this
-machine's speed wanders), which must all give the same solution to the
-last bit; IPOPT's are one run (a turn90 solve takes many minutes). rdv
-runs on one thread for the ratios and again on two (`--threads 2`, its
-per-knot work on both cores; the same solution to the last bit, which the
-script checks), with the ratio against two threads too: IPOPT's process
-uses more than one core (its CPU time over its wall-clock time is
-printed; 1.7 for straight k_aggr 0.5 on an idle 2-core machine). The two
+other, and prints a table: solver time (the solver call only), iterations,
+cost, rendezvous time, worst violation, peak resident memory, and the time
+ratios CasADi / rdv. rdv's times are the median of `--repeat` runs (5;
+fastest and slowest in brackets: this machine's speed wanders), which must
+all give the same solution to the last bit; IPOPT's are one run (a turn90
+solve takes many minutes). rdv runs on one thread for the ratios and again
+on two (`--threads 2`, its per-knot work on both cores; the same solution
+to the last bit, which the script checks), with the ratio against two
+threads too: IPOPT's process uses more than one core (its CPU time over
+its wall-clock time is printed).
+
+CasADi runs in two variants (`--variants`), each IPOPT with MUMPS and the
+adaptive barrier at the same tolerance:
+
+- `mx`: the expression graph as built (MX), from the straight flight of
+  model.md §8, as `bench/casadi_ref.py` ran before 2026-12-18;
+- `sx`: at its best, the graph expanded to SX (`expand`) and started from
+  the desired curve (the options that made IPOPT fastest on straight
+  `k_aggr = 0.5`, docs/performance.md).
+
+The ratios are against the faster of the variants run. The two
 implementations agreeing (cost within 1 %, rendezvous within 0.5 s) is
 also a correctness check of rdv; a row that does not is flagged.
 
 Then the scaling of rdv's solve time with the number of knots (dt 0.2, 0.1,
 0.05, 0.025 on the straight scenario, k_aggr 0.5) with the fitted exponent.
 
-    python bench/compare.py                # straight k 0, 0.5, 1 at dt 0.1 and 0.05
-    python bench/compare.py --turn90       # and turn90 k 0.5 at dt 0.1 (minutes for IPOPT)
-    python bench/compare.py --quick        # straight at dt 0.1 only
+    python bench/compare.py                   # straight k 0, 0.5, 1 at dt 0.1 and 0.05
+    python bench/compare.py --turn90          # and turn90 k 0.5 at dt 0.1 (minutes for IPOPT)
+    python bench/compare.py --turn90 --all-k  # turn90 k 0, 0.25, 0.5, 0.75, 1 (hours for IPOPT's mx)
+    python bench/compare.py --quick           # straight at dt 0.1 only
     python bench/compare.py --json out.json
 
 Needs the release `rdv` (cargo build --release) and bench/requirements.txt.
@@ -65,9 +76,13 @@ def rdv_row(rdv, scenario, k, dt, tmp, threads=1, repeat=1):
                 status=s["status"], knots=s["knots"], workspace=s["workspace_bytes"], runs=len(runs))
 
 
-def casadi_row(python, scenario, k, dt):
+# casadi_ref.py's options for each variant (see the module's docstring)
+VARIANTS = {"mx": [], "sx": ["--expand", "--guess", "desired"]}
+
+
+def casadi_row(python, scenario, k, dt, variant):
     cmd = [python, ROOT / "bench/casadi_ref.py", SCENARIOS[scenario], "--kaggr", str(k),
-           "--dt", str(dt)]
+           "--dt", str(dt), *VARIANTS[variant]]
     out, wall, rss, cpu = timed(cmd)
     s = json.loads(out.decode().strip().splitlines()[-1])
     worst = max(s["max_violation"].items(), key=lambda kv: kv[1])
@@ -106,16 +121,22 @@ def main():
     ap.add_argument("--rdv", default=str(ROOT / "target/release/rdv"))
     ap.add_argument("--python", default=sys.executable, help="Python with casadi")
     ap.add_argument("--turn90", action="store_true")
+    ap.add_argument("--all-k", action="store_true", help="turn90 at k 0, 0.25, 0.5, 0.75, 1 (with --turn90)")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-casadi", action="store_true", help="rdv rows and scaling only")
+    ap.add_argument("--variants", default="mx,sx", help="CasADi variants, comma-separated: mx, sx")
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--repeat", type=int, default=5, help="rdv runs per row (median reported)")
     args = ap.parse_args()
+    variants = [] if args.no_casadi else args.variants.split(",")
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        sys.exit(f"--variants: unknown {unknown}; allowed: {', '.join(VARIANTS)}")
     rows = [("straight", k, 0.1) for k in (0.0, 0.5, 1.0)]
     if not args.quick:
         rows += [("straight", k, 0.05) for k in (0.0, 0.5, 1.0)]
     if args.turn90:
-        rows += [("turn90", 0.5, 0.1)]
+        rows += [("turn90", k, 0.1) for k in ((0.0, 0.25, 0.5, 0.75, 1.0) if args.all_k else (0.5,))]
     results = []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
@@ -124,42 +145,47 @@ def main():
             r2 = rdv_row(args.rdv, scenario, k, dt, tmp, threads=2, repeat=args.repeat)
             if (r2["cost"], r2["iterations"]) != (r["cost"], r["iterations"]):
                 sys.exit(f"{scenario} k={k} dt={dt}: rdv on 2 threads differs from 1 thread")
-            c = None if args.no_casadi else casadi_row(args.python, scenario, k, dt)
+            c = {v: casadi_row(args.python, scenario, k, dt, v) for v in variants}
             results.append(dict(scenario=scenario, kaggr=k, dt=dt, rdv=r, rdv_threads2=r2, casadi=c))
             print(f"  {scenario} k={k} dt={dt}: rdv {r['solve']:.3f} s"
-                  + ("" if c is None else f", CasADi {c['solve']:.2f} s"), file=sys.stderr)
+                  + "".join(f", CasADi {v} {c[v]['solve']:.2f} s" for v in variants), file=sys.stderr)
         scaling = []
         for dt in (0.2, 0.1, 0.05, 0.025):
             r = rdv_row(args.rdv, "straight", 0.5, dt, tmp, repeat=args.repeat)
             scaling.append(dict(dt=dt, **r))
 
-    print(f"rdv on 1 thread (the ratios) and on 2 (rdv solve 2t), median of {args.repeat} runs"
-          " [fastest, slowest]; IPOPT as CasADi runs it, one run (IPOPT cores: its process's CPU time"
-          " over its wall-clock time)")
+    print(f"rdv on 1 thread (the ratios) and on 2 (rdv 2t), median of {args.repeat} runs"
+          " [fastest, slowest]; IPOPT as CasADi runs it, one run per variant; the ratios, cost and"
+          " rendezvous differences and IPOPT's details against the faster variant (IPOPT cores: its"
+          " process's CPU time over its wall-clock time)")
     print()
-    print("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv solve 2t [s] | rdv process [s] | rdv its | rdv cost"
-          " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB] | IPOPT solve [s] | IPOPT process [s]"
-          " | IPOPT its | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB]"
-          " | IPOPT cores | ratio solve | ratio solve 2t | ratio process | cost diff | T_r diff [s] |")
-    print("|" + "---|" * 25)
+    head = ("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv 2t [s] | rdv its | rdv cost"
+            " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB]")
+    for v in variants:
+        head += f" | IPOPT {v} solve [s] | IPOPT {v} its"
+    if variants:
+        head += (" | faster | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB] | IPOPT cores"
+                 " | ratio solve | ratio 2t | cost diff | T_r diff [s]")
+    print(head + " |")
+    print("|" + "---|" * head.count("|"))
     for row in results:
-        r, c = row["rdv"], row["casadi"]
-        r2 = row["rdv_threads2"]
+        r, r2 = row["rdv"], row["rdv_threads2"]
         line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {spread(r)}"
-                f" | {spread(r2)} | {r['process']:.3f} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
+                f" | {spread(r2)} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
                 f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
-        if c is None:
-            line += " |" + " - |" * 13
-        else:
+        for v in variants:
+            c = row["casadi"][v]
+            line += f" | {c['solve']:.2f} | {c['iterations']}"
+        if variants:
+            v = min(variants, key=lambda v: row["casadi"][v]["solve"])
+            c = row["casadi"][v]
             dc = (r["cost"] - c["cost"]) / c["cost"]
             dtr = (r["rendezvous"] - c["rendezvous"]) if c["rendezvous"] is not None else math.nan
             flag = "" if abs(dc) <= 0.01 and abs(dtr) <= 0.5 else " (disagree)"
-            line += (f" | {c['solve']:.2f} | {c['process']:.2f} | {c['iterations']} | {c['cost']:.4f}"
-                     f" | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])} | {c['rss']:.1f} | {c['cores']:.1f}"
-                     f" | {c['solve'] / r['solve']:.0f}x | {c['solve'] / r2['solve']:.0f}x"
-                     f" | {c['process'] / r['process']:.0f}x"
-                     f" | {100 * dc:+.3f} %{flag} | {dtr:+.3f} |")
-        print(line)
+            line += (f" | {v} | {c['cost']:.4f} | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])}"
+                     f" | {c['rss']:.1f} | {c['cores']:.1f} | {c['solve'] / r['solve']:.0f}x"
+                     f" | {c['solve'] / r2['solve']:.0f}x | {100 * dc:+.3f} %{flag} | {dtr:+.3f}")
+        print(line + " |")
 
     print()
     print("rdv scaling (straight, k_aggr 0.5): solve time against knots")
