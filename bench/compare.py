@@ -20,8 +20,8 @@ adaptive barrier at the same tolerance:
 - `mx`: the expression graph as built (MX), from the straight flight of
   model.md §8, as `bench/casadi_ref.py` ran before 2026-12-18;
 - `sx`: at its best, the graph expanded to SX (`expand`) and started from
-  the desired curve (the options that made IPOPT fastest on straight
-  `k_aggr = 0.5`, docs/performance.md).
+  the desired curve (the fastest options found on straight `k_aggr =
+  0.5`, within the noise of monotone's, docs/performance.md).
 
 The ratios are against the faster of the variants run. The two
 implementations agreeing (cost within 1 %, rendezvous within 0.5 s) is
