@@ -127,6 +127,28 @@ fn straight_in_light_turbulence_lands_on_seeds_1_to_20() {
     assert!(e <= 0.5);
 }
 
+/// The start of campaign episode 1 (`rdv campaign --seed 1`, straight,
+/// light dispersions): the loop's first solve, with its own weights, ends
+/// `stalled` with a Newton decrement far inside `max_relative_decrement`
+/// of its merit, so the loop engages and flies it without disturbances to
+/// a touchdown instead of refusing to start (docs/campaign.md).
+#[test]
+fn a_first_plan_that_stalls_near_its_optimum_is_flown() {
+    let (f, _) = builtin("straight");
+    let mut f = calm(f);
+    let a = &mut f.uav_initial;
+    (a.north_m, a.east_m, a.down_m) = (-8.228312, 5.431471, -49.65812);
+    (a.ground_speed_m_s, a.course_deg) = (18.922966, 46.736262);
+    f.ugv.speed_m_s = 17.398309;
+    let sim = fly(&f, 0.5, SimOverrides::default());
+    let fl = &sim.flight;
+    let first = &fl.first_plan;
+    assert_eq!(first.status, rdv_core::pronto::Status::Stalled);
+    let merit = (first.cost + first.barrier).abs();
+    assert!(first.decrement < 0.5 * merit, "{first:?}");
+    assert_eq!(fl.outcome, FlightOutcome::Landed, "{:?}", fl.touchdown);
+}
+
 /// turn90 in light turbulence, seeds 1 to 5: to touchdown or a safe abort,
 /// and the outcome says which and why.
 #[test]

@@ -160,7 +160,7 @@ impl<'m> OnboardLoop<'m> {
         let mem = &mut this.memory;
         let mut ws = Workspace::new(mem.plan, mem.log);
         let outcome = solve(&this.problem, &this.solver, &mut ws, env);
-        if !flyable(&outcome.status) {
+        if !flyable(&outcome, this.settings.max_relative_decrement) {
             return Err(LoopError::FirstPlan(outcome.status));
         }
         this.prediction = predict(&this.problem, this.plan());
@@ -368,29 +368,83 @@ impl<'m> OnboardLoop<'m> {
     }
 }
 
-/// Whether a solve's trajectory may be flown: converged, or a budget's best
-/// so far (a real-time iteration's normal end), or converged on the least
-/// violation it found (which the monitor then judges, as it judges a
-/// budget's best).
-fn flyable(status: &Status) -> bool {
-    matches!(
-        status,
-        Status::Converged | Status::IterationLimit | Status::Infeasible
-    )
+/// Whether a solve's trajectory may be flown: converged, or a budget's
+/// best so far (a real-time iteration's normal end), or converged on the
+/// least violation it found (which the monitor then judges, as it judges a
+/// budget's best); or stalled (its line search found no decrease) as near
+/// its optimum as a real-time replan must be ([`near_optimum`]). A stalled
+/// solve's trajectory is its best one and dynamically feasible, and the
+/// replans go on improving it (solver.md §8).
+fn flyable(o: &Outcome, max_relative_decrement: f64) -> bool {
+    match o.status {
+        Status::Converged | Status::IterationLimit | Status::Infeasible => true,
+        Status::Stalled => near_optimum(o, max_relative_decrement),
+        _ => false,
+    }
+}
+
+/// Whether the Newton decrement is within `max_relative_decrement` of the
+/// merit's magnitude (at least 1); `false` for a non-finite one.
+fn near_optimum(o: &Outcome, max_relative_decrement: f64) -> bool {
+    let merit = (o.cost + o.barrier).abs().max(1.0);
+    o.decrement <= max_relative_decrement * merit
 }
 
 impl OnboardLoop<'_> {
     /// Whether a replan's plan takes over: flyable, and for real-time
-    /// iterations a decrement within [`LoopSettings::max_relative_decrement`]
-    /// of the merit.
+    /// iterations near its optimum.
     fn usable(&self, o: &Outcome) -> bool {
+        let max = self.settings.max_relative_decrement;
         let near = match self.settings.replanning {
-            Replanning::RealTime { .. } => {
-                let merit = (o.cost + o.barrier).abs().max(1.0);
-                o.decrement <= self.settings.max_relative_decrement * merit
-            }
+            Replanning::RealTime { .. } => near_optimum(o, max),
             _ => true,
         };
-        flyable(&o.status) && near
+        flyable(o, max) && near
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(status: Status, decrement: f64) -> Outcome {
+        Outcome {
+            cost: 40.0,
+            barrier: 10.0,
+            decrement,
+            ..Outcome::nothing(status)
+        }
+    }
+
+    #[test]
+    fn a_stall_is_flown_only_near_its_optimum() {
+        // merit 50, so a relative decrement of 10 allows 500
+        assert!(flyable(&outcome(Status::Stalled, 8.5), 10.0));
+        assert!(flyable(&outcome(Status::Stalled, 500.0), 10.0));
+        assert!(!flyable(&outcome(Status::Stalled, 501.0), 10.0));
+        assert!(!flyable(&outcome(Status::Stalled, f64::NAN), 10.0));
+        assert!(!flyable(&outcome(Status::Stalled, 8.5), 0.1));
+    }
+
+    #[test]
+    fn budgets_and_least_violations_are_flown_failures_are_not() {
+        for status in [
+            Status::Converged,
+            Status::IterationLimit,
+            Status::Infeasible,
+        ] {
+            assert!(flyable(&outcome(status, 1e9), 10.0), "{status:?}");
+        }
+        let failures = [
+            Status::TimeLimit,
+            Status::NumericalFailure {
+                site: crate::pronto::FailureSite::Initial,
+                knot: 0,
+            },
+            Status::InvalidSetup("test"),
+        ];
+        for status in failures {
+            assert!(!flyable(&outcome(status, 0.0), 10.0), "{status:?}");
+        }
     }
 }
