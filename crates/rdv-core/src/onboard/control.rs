@@ -160,7 +160,8 @@ impl<'m> OnboardLoop<'m> {
         let mem = &mut this.memory;
         let mut ws = Workspace::new(mem.plan, mem.log);
         let outcome = solve(&this.problem, &this.solver, &mut ws, env);
-        if !flyable(&outcome, this.settings.max_relative_decrement) {
+        let eps_final = this.solver.eps_final;
+        if !flyable(&outcome, this.settings.max_relative_decrement, eps_final) {
             return Err(LoopError::FirstPlan(outcome.status));
         }
         this.prediction = predict(&this.problem, this.plan());
@@ -371,14 +372,20 @@ impl<'m> OnboardLoop<'m> {
 /// Whether a solve's trajectory may be flown: converged, or a budget's
 /// best so far (a real-time iteration's normal end), or converged on the
 /// least violation it found (which the monitor then judges, as it judges a
-/// budget's best); or stalled (its line search found no decrease) as near
-/// its optimum as a real-time replan must be ([`near_optimum`]). A stalled
-/// solve's trajectory is its best one and dynamically feasible, and the
-/// replans go on improving it (solver.md §8).
-fn flyable(o: &Outcome, max_relative_decrement: f64) -> bool {
+/// budget's best); or stalled (its line search found no decrease) in the
+/// optimisation's last barrier stage (`eps` at `eps_final`, after at least
+/// one optimisation step) as near its optimum as a real-time replan must
+/// be ([`near_optimum`]). Such a trajectory is the best one found and
+/// dynamically feasible, and the replans go on improving it; a stall
+/// earlier (say, from the initial trajectory) is not a plan (solver.md §8).
+fn flyable(o: &Outcome, max_relative_decrement: f64, eps_final: f64) -> bool {
     match o.status {
         Status::Converged | Status::IterationLimit | Status::Infeasible => true,
-        Status::Stalled => near_optimum(o, max_relative_decrement),
+        Status::Stalled => {
+            o.iterations > o.feasibility_iterations
+                && crate::pronto::last_stage(o.eps, eps_final)
+                && near_optimum(o, max_relative_decrement)
+        }
         _ => false,
     }
 }
@@ -399,7 +406,7 @@ impl OnboardLoop<'_> {
             Replanning::RealTime { .. } => near_optimum(o, max),
             _ => true,
         };
-        flyable(o, max) && near
+        flyable(o, max, self.solver.eps_final) && near
     }
 }
 
@@ -407,8 +414,13 @@ impl OnboardLoop<'_> {
 mod tests {
     use super::*;
 
+    /// A solve's outcome after 100 iterations (30 in a feasibility
+    /// phase), ending at `eps` = 1e-4, merit 50.
     fn outcome(status: Status, decrement: f64) -> Outcome {
         Outcome {
+            iterations: 100,
+            feasibility_iterations: 30,
+            eps: 1.0000000000000003e-4, // 1e-4 as 0.1^4 gives it
             cost: 40.0,
             barrier: 10.0,
             decrement,
@@ -416,14 +428,29 @@ mod tests {
         }
     }
 
+    const EPS_FINAL: f64 = 1e-4;
+
     #[test]
-    fn a_stall_is_flown_only_near_its_optimum() {
+    fn a_stall_is_flown_only_near_its_optimum_in_the_last_stage() {
+        let flown = |o: &Outcome, max: f64| flyable(o, max, EPS_FINAL);
         // merit 50, so a relative decrement of 10 allows 500
-        assert!(flyable(&outcome(Status::Stalled, 8.5), 10.0));
-        assert!(flyable(&outcome(Status::Stalled, 500.0), 10.0));
-        assert!(!flyable(&outcome(Status::Stalled, 501.0), 10.0));
-        assert!(!flyable(&outcome(Status::Stalled, f64::NAN), 10.0));
-        assert!(!flyable(&outcome(Status::Stalled, 8.5), 0.1));
+        assert!(flown(&outcome(Status::Stalled, 8.5), 10.0));
+        assert!(flown(&outcome(Status::Stalled, 500.0), 10.0));
+        assert!(!flown(&outcome(Status::Stalled, 501.0), 10.0));
+        assert!(!flown(&outcome(Status::Stalled, f64::NAN), 10.0));
+        assert!(!flown(&outcome(Status::Stalled, 8.5), 0.1));
+        // a stall before the last stage, or with no optimisation step
+        let early = Outcome {
+            eps: 1e-2,
+            ..outcome(Status::Stalled, 8.5)
+        };
+        assert!(!flown(&early, 10.0));
+        let unoptimised = Outcome {
+            iterations: 30,
+            ..outcome(Status::Stalled, 8.5)
+        };
+        assert!(!flown(&unoptimised, 10.0));
+        assert!(!flown(&Outcome::nothing(Status::Stalled), 10.0));
     }
 
     #[test]
@@ -433,7 +460,10 @@ mod tests {
             Status::IterationLimit,
             Status::Infeasible,
         ] {
-            assert!(flyable(&outcome(status, 1e9), 10.0), "{status:?}");
+            assert!(
+                flyable(&outcome(status, 1e9), 10.0, EPS_FINAL),
+                "{status:?}"
+            );
         }
         let failures = [
             Status::TimeLimit,
@@ -444,7 +474,10 @@ mod tests {
             Status::InvalidSetup("test"),
         ];
         for status in failures {
-            assert!(!flyable(&outcome(status, 0.0), 10.0), "{status:?}");
+            assert!(
+                !flyable(&outcome(status, 0.0), 10.0, EPS_FINAL),
+                "{status:?}"
+            );
         }
     }
 }

@@ -119,6 +119,13 @@ pub(super) struct Stage {
     pub(super) tolerance: f64,
 }
 
+/// Whether a stage at barrier weight `eps` is the last one of a
+/// continuation down to `eps_final` (`eps` shrinks by factors, so it may
+/// end a rounding above).
+pub(crate) fn last_stage(eps: f64, eps_final: f64) -> bool {
+    eps <= eps_final * (1.0 + 1e-12)
+}
+
 /// The next barrier stage's parameters (solver.md §2): `eps` shrunk by
 /// `eps_factor` but not below `eps_final`, `delta` by `delta_factor`.
 pub(super) fn next_stage(sp: &mut StageParams, s: &Settings, eps_final: f64) {
@@ -149,7 +156,7 @@ impl Pronto<'_, '_, '_> {
         self.reset_duals(sp);
         let mut policy = SecondOrderPolicy::new(s);
         loop {
-            let last = sp.eps <= eps_final * (1.0 + 1e-12);
+            let last = last_stage(sp.eps, eps_final);
             let tolerance = if last {
                 last_tolerance
             } else {

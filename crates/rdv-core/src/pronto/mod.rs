@@ -36,6 +36,7 @@ pub mod workspace;
 #[cfg(test)]
 mod tests;
 
+pub(crate) use continuation::last_stage;
 pub use environment::{Environment, KnotSweep, KnotWork, Silent};
 pub use real_time::solve_real_time;
 pub use record::{IterationRecord, SolverPhase};
