@@ -205,3 +205,31 @@ fn bad_dispersion_files_exit_2_naming_the_key() {
     assert_eq!(code, 0);
     assert!(rdv_cli::campaign::dispersions::Dispersions::parse(&out, "printed").is_ok());
 }
+
+/// Episodes 174 and 570 of the reference light campaign (seed 1) abort
+/// after three failed replans with one real-time Newton step per replan,
+/// and land with the default of three (docs/campaign.md, "Replan steps").
+#[test]
+fn the_default_replan_steps_land_episodes_one_step_aborted() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (base, _) =
+        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(root.join("scenarios/campaigns/straight_light.toml")).unwrap();
+    assert!(text.contains("replan_steps           = { fixed = 3 }"));
+    let one_step = text.replace(
+        "replan_steps           = { fixed = 3 }",
+        "replan_steps           = { fixed = 1 }",
+    );
+    let default = Dispersions::parse(&text, "straight_light.toml").unwrap();
+    let one = Dispersions::parse(&one_step, "one step").unwrap();
+    for episode in [174, 570] {
+        let (row, _) = fly(&base, &one, 1, episode).unwrap();
+        assert_eq!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
+        assert_eq!(row.reason, "3 replans in a row failed");
+        let (row, _) = fly(&base, &default, 1, episode).unwrap();
+        assert_eq!(row.outcome, Outcome::Landed, "{episode}: {}", row.reason);
+    }
+}

@@ -221,7 +221,7 @@ impl Default for OnboardSection {
         Self {
             control_rate_hz: l.control_rate,
             replan: ReplanKind::RealTime,
-            replan_steps: 1,
+            replan_steps: rdv_core::onboard::REAL_TIME_STEPS,
             replan_period_s: l.replan_period,
             replan_deadline_s: None,
             decision_height_m: l.decision_height,

@@ -18,4 +18,4 @@ pub use control::{
     AbortReason, Command, LoopError, LoopMemory, Mode, OnboardLoop, ReplanReport, ReplanStats,
 };
 pub use monitor::{Miss, Prediction};
-pub use settings::{GoAround, LoopSettings, Replanning, Touchdown};
+pub use settings::{GoAround, LoopSettings, Replanning, Touchdown, REAL_TIME_STEPS};

@@ -85,6 +85,11 @@ impl Default for GoAround {
     }
 }
 
+/// Newton steps of a real-time replan by default: one step from a plan
+/// the turbulence has pushed away leaves it too far from its optimum too
+/// often (docs/campaign.md, "Replan steps").
+pub const REAL_TIME_STEPS: usize = 3;
+
 /// The onboard loop's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopSettings {
@@ -119,7 +124,9 @@ impl Default for LoopSettings {
     fn default() -> Self {
         Self {
             control_rate: 50.0,
-            replanning: Replanning::RealTime { iterations: 1 },
+            replanning: Replanning::RealTime {
+                iterations: REAL_TIME_STEPS,
+            },
             replan_period: 1.0,
             deadline: f64::INFINITY,
             decision_height: 5.0,
