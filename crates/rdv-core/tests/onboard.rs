@@ -10,7 +10,7 @@ use rdv_core::onboard::go_around::climb_out;
 use rdv_core::onboard::monitor::check;
 use rdv_core::onboard::tracking::{plan_at, saturate, track};
 use rdv_core::onboard::{
-    GoAround, LoopMemory, LoopSettings, Miss, OnboardLoop, Replanning, Touchdown,
+    GoAround, LoopMemory, LoopSettings, Miss, Mode, OnboardLoop, Replanning, Touchdown,
 };
 use rdv_core::problem::Problem;
 use rdv_core::pronto::{
@@ -309,4 +309,43 @@ fn replans_fall_due_at_whole_periods() {
         "{err:?}"
     );
     let _ = State::zeros();
+}
+
+/// Three failed replans in a row abort the landing above the commit
+/// height, and not below it, where a climb-out is more dangerous than the
+/// touchdown (solver.md §8).
+#[test]
+fn failed_replans_abort_only_above_the_commit_height() {
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let (mut a, mut b) = (
+        vec![Knot::default(); p.knots()],
+        vec![Knot::default(); p.knots()],
+    );
+    let settings = LoopSettings::default();
+    let at_height = |h: f64| {
+        let mut x = State::zeros();
+        x[state::EZ] = -h;
+        x
+    };
+    for (height, aborts) in [(0.3, false), (settings.commit_height, true), (20.0, true)] {
+        let memory = LoopMemory {
+            plan: &mut a,
+            spare: &mut b,
+            log: &mut [],
+        };
+        let (mut onboard, _) =
+            OnboardLoop::new(p, Settings::default(), settings, memory, &mut Silent).unwrap();
+        // a non-finite estimate: each replan fails
+        let bad = State::from_element(f64::NAN);
+        for k in 1..=settings.max_failed_replans {
+            let r = onboard.replan(k as f64, &bad, &p.model.wind, &mut Silent);
+            assert!(!r.used);
+        }
+        assert_eq!(
+            onboard.stats().consecutive_failures,
+            settings.max_failed_replans
+        );
+        let mode = onboard.monitor(4.0, &at_height(height));
+        assert_eq!(mode != Mode::Tracking, aborts, "{height} m: {mode:?}");
+    }
 }

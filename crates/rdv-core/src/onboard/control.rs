@@ -332,14 +332,18 @@ impl<'m> OnboardLoop<'m> {
     /// The safety monitor at time `t` \[s\] for the estimated error state
     /// `x`: aborts the landing (a latched go-around) if replanning failed
     /// too often, or if between the decision height and the commit height
-    /// the plan in force predicts a miss. Returns the mode.
+    /// the plan in force predicts a miss; below the commit height, never
+    /// (a climb-out from there is more dangerous than the touchdown).
+    /// Returns the mode.
     pub fn monitor(&mut self, t: f64, x: &State) -> Mode {
         if self.mode != Mode::Tracking {
             return self.mode;
         }
         let failures = self.stats.consecutive_failures;
         let height = -x.get(state::EZ).copied().unwrap_or(f64::NAN);
-        let reason = if failures >= self.settings.max_failed_replans {
+        let reason = if height < self.settings.commit_height {
+            None
+        } else if failures >= self.settings.max_failed_replans {
             Some(AbortReason::ReplanFailures(failures))
         } else if height < self.settings.decision_height && height >= self.settings.commit_height {
             let pr = &self.prediction;
