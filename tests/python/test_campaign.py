@@ -98,5 +98,10 @@ def test_the_campaign_figure_is_drawn(local, tmp_path):
 
     fig = plot_campaign(local, by="uav_north_error_m", bins=3, title="campaign")
     assert len(fig.axes) == 4
+    # the legend counts every episode, also those with no touchdown
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    for outcome in ("landed", "aborted", "missed"):
+        total = int((local["outcome"] == outcome).sum())
+        assert any(l.startswith(f"{outcome}: {total}") for l in labels), labels
     fig.savefig(tmp_path / "campaign.png")
     assert (tmp_path / "campaign.png").stat().st_size > 10_000

@@ -197,7 +197,10 @@ def plot_campaign(
     touched = df[df["e_x_m"].notna()]
     for outcome, colour in colours.items():
         t = touched[touched["outcome"] == outcome]
-        ax[0].scatter(t["e_y_m"], t["e_x_m"], s=8, color=colour, label=f"{outcome} ({len(t)})")
+        # an abort (or a miss with no touchdown) has no point: say how many
+        total = int((df["outcome"] == outcome).sum())
+        label = f"{outcome}: {total}" + ("" if len(t) == total else f" ({len(t)} touched down)")
+        ax[0].scatter(t["e_y_m"], t["e_x_m"], s=8, color=colour, label=label)
     bx, by_ = box
     ax[0].plot([-by_, by_, by_, -by_, -by_], [-bx, -bx, bx, bx, -bx], "k--", lw=1, label="touchdown box")
     ax[0].set_xlabel("e_y: across the UGV's course [m]")
