@@ -160,8 +160,7 @@ impl<'m> OnboardLoop<'m> {
         let mem = &mut this.memory;
         let mut ws = Workspace::new(mem.plan, mem.log);
         let outcome = solve(&this.problem, &this.solver, &mut ws, env);
-        let eps_final = this.solver.eps_final;
-        if !flyable(&outcome, this.settings.max_relative_decrement, eps_final) {
+        if !this.flyable(&outcome) {
             return Err(LoopError::FirstPlan(outcome.status));
         }
         this.prediction = predict(&this.problem, this.plan());
@@ -345,7 +344,7 @@ impl<'m> OnboardLoop<'m> {
             None
         } else if failures >= self.settings.max_failed_replans {
             Some(AbortReason::ReplanFailures(failures))
-        } else if height < self.settings.decision_height && height >= self.settings.commit_height {
+        } else if height < self.settings.decision_height {
             let pr = &self.prediction;
             check(
                 pr.rendezvous.as_ref(),
@@ -402,15 +401,23 @@ fn near_optimum(o: &Outcome, max_relative_decrement: f64) -> bool {
 }
 
 impl OnboardLoop<'_> {
+    /// [`flyable`] under this loop's settings.
+    fn flyable(&self, o: &Outcome) -> bool {
+        flyable(
+            o,
+            self.settings.max_relative_decrement,
+            self.solver.eps_final,
+        )
+    }
+
     /// Whether a replan's plan takes over: flyable, and for real-time
     /// iterations near its optimum.
     fn usable(&self, o: &Outcome) -> bool {
-        let max = self.settings.max_relative_decrement;
         let near = match self.settings.replanning {
-            Replanning::RealTime { .. } => near_optimum(o, max),
+            Replanning::RealTime { .. } => near_optimum(o, self.settings.max_relative_decrement),
             _ => true,
         };
-        flyable(o, max, self.solver.eps_final) && near
+        self.flyable(o) && near
     }
 }
 
