@@ -380,9 +380,10 @@ impl<'m> OnboardLoop<'m> {
 /// one optimisation step) as near its optimum as a real-time replan must
 /// be ([`near_optimum`]). Such a trajectory is the best one found and
 /// dynamically feasible, and the replans go on improving it; a stall
-/// earlier (say, from the initial trajectory) is not a plan (solver.md §8).
+/// earlier (say, from the initial trajectory) is not a plan. None of them
+/// is flown if its barrier prices violations ([`violating`]) (solver.md §8).
 fn flyable(o: &Outcome, max_relative_decrement: f64, eps_final: f64) -> bool {
-    match o.status {
+    let candidate = match o.status {
         Status::Converged | Status::IterationLimit | Status::Infeasible => true,
         Status::Stalled => {
             o.iterations > o.feasibility_iterations
@@ -390,7 +391,20 @@ fn flyable(o: &Outcome, max_relative_decrement: f64, eps_final: f64) -> bool {
                 && near_optimum(o, max_relative_decrement)
         }
         _ => false,
-    }
+    };
+    candidate && !violating(o, eps_final)
+}
+
+/// Whether a trajectory of the last barrier stage (`eps` at `eps_final`)
+/// has a barrier above its cost (at least 1): within its constraints (or
+/// the shifts its start forces) the barrier is of order `eps_final` a
+/// knot, so one that large prices violations in its quadratic branch
+/// (solver.md §2), however small the decrement beside it. `true` for a
+/// non-finite barrier or cost. Earlier stages weigh the barrier more, and a
+/// budget's best from one is judged by the monitor.
+fn violating(o: &Outcome, eps_final: f64) -> bool {
+    let within = o.cost.is_finite() && o.barrier <= o.cost.abs().max(1.0);
+    crate::pronto::last_stage(o.eps, eps_final) && !within
 }
 
 /// Whether the Newton decrement is within `max_relative_decrement` of the
@@ -462,6 +476,50 @@ mod tests {
         };
         assert!(!flown(&unoptimised, 10.0));
         assert!(!flown(&Outcome::nothing(Status::Stalled), 10.0));
+    }
+
+    /// In the last stage a barrier above the cost is a violated plan,
+    /// whatever its status or decrement; earlier, a budget's best is flown.
+    #[test]
+    fn a_plan_whose_barrier_prices_violations_is_not_flown() {
+        for status in [
+            Status::Converged,
+            Status::IterationLimit,
+            Status::Infeasible,
+            Status::Stalled,
+        ] {
+            let priced = |barrier: f64| Outcome {
+                barrier,
+                ..outcome(status, 1e-3)
+            };
+            assert!(flyable(&priced(40.0), 10.0, EPS_FINAL), "{status:?}");
+            assert!(!flyable(&priced(40.1), 10.0, EPS_FINAL), "{status:?}");
+            assert!(!flyable(&priced(9e11), 10.0, EPS_FINAL), "{status:?}");
+            assert!(!flyable(&priced(f64::NAN), 10.0, EPS_FINAL), "{status:?}");
+            assert!(
+                !flyable(&priced(f64::INFINITY), 10.0, EPS_FINAL),
+                "{status:?}"
+            );
+            let no_cost = Outcome {
+                cost: f64::NAN,
+                ..priced(0.5)
+            };
+            assert!(!flyable(&no_cost, 10.0, EPS_FINAL), "{status:?}");
+        }
+        // a cost below 1 allows a barrier of 1
+        let small = Outcome {
+            cost: 0.2,
+            barrier: 0.9,
+            ..outcome(Status::IterationLimit, 1e-3)
+        };
+        assert!(flyable(&small, 10.0, EPS_FINAL));
+        // before the last stage the barrier weighs more: a budget's best
+        let early = Outcome {
+            eps: 1e-2,
+            barrier: 1e4,
+            ..outcome(Status::IterationLimit, 1e-3)
+        };
+        assert!(flyable(&early, 10.0, EPS_FINAL));
     }
 
     #[test]
