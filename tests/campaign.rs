@@ -206,9 +206,10 @@ fn bad_dispersion_files_exit_2_naming_the_key() {
     assert!(rdv_cli::campaign::dispersions::Dispersions::parse(&out, "printed").is_ok());
 }
 
-/// Episodes 174 and 570 of the reference light campaign (seed 1) abort
-/// after three failed replans with one real-time Newton step per replan,
-/// and land with the default of three (docs/campaign.md, "Replan steps").
+/// Episodes 2 and 11 of the reference light campaign (seed 1) abort after
+/// three failed replans with one real-time Newton step per replan, and
+/// land with the default of three (docs/campaign.md, "Real-time steps
+/// over a state bound").
 #[test]
 fn the_default_replan_steps_land_episodes_one_step_aborted() {
     use rdv_cli::campaign::dispersions::Dispersions;
@@ -225,7 +226,7 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
     );
     let default = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let one = Dispersions::parse(&one_step, "one step").unwrap();
-    for episode in [174, 570] {
+    for episode in [2, 11] {
         let (row, _) = fly(&base, &one, 1, episode).unwrap();
         assert_eq!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
         assert_eq!(row.reason, "3 replans in a row failed");

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
+use rdv_core::constraints::{physical_violation, CONSTRAINTS};
 use rdv_core::model::{input, state};
 use rdv_core::onboard::go_around::climb_out;
 use rdv_core::onboard::monitor::check;
@@ -125,6 +126,80 @@ fn real_time_iterations_take_the_steps_asked() {
         dynamics_gap(&p2, ws.knots()) < 1e-9,
         "a trajectory whatever the status"
     );
+}
+
+/// A real-time replan whose projection starts over a state bound takes its
+/// steps at the continuation's second barrier stage; one within every
+/// bound, or over input bounds alone, at the last (solver.md §8). Beside
+/// the last stage's `eps`, the relaxation a violated start needs prices a
+/// violation a thousandth as much, and the steps keep a state bound's
+/// violation long after the start forced it.
+#[test]
+fn real_time_steps_from_over_a_state_bound_take_the_second_stage() {
+    let (p, knots) = plan();
+    let s = Settings::default();
+    let j = CONSTRAINTS
+        .iter()
+        .position(|c| c.name == "airspeed_max")
+        .unwrap();
+    let over = |x: &State, u: &Input| {
+        physical_violation(&p.model, &p.limits, &(*x).into(), &(*u).into())[j]
+    };
+    let mut fast = knots[10].plan.x;
+    while over(&fast, &knots[10].plan.u) < 1.0 {
+        fast[state::EV] += 0.05;
+    }
+    // the projection's feedback pushes the first knots under load_factor_min
+    let mut low = knots[10].plan.x;
+    low[state::EZ] -= 0.3;
+    low[state::EV] -= 0.1;
+    let soft = s.delta_initial * s.delta_factor;
+    let second = (s.eps_initial * s.eps_factor, soft);
+    let mut log = vec![IterationRecord::default(); 10];
+    for (x0, case) in [
+        (knots[10].plan.x, "on the plan"),
+        (low, "low"),
+        (fast, "fast"),
+    ] {
+        let p2 = p.advance(10, &x0).unwrap();
+        let mut shifted = knots.clone();
+        let mut ws = Workspace::new(&mut shifted, &mut log);
+        ws.shift(10);
+        let out = solve_real_time(&p2, &s, 3, &mut ws, &mut Silent);
+        assert!(
+            matches!(out.status, Status::IterationLimit | Status::Converged),
+            "{case}: {out:?}"
+        );
+        // the last time over airspeed_max [s]
+        let last_over = ws
+            .knots()
+            .iter()
+            .enumerate()
+            .filter(|(_, kn)| over(&kn.plan.x, &kn.plan.u) > 1e-6)
+            .map(|(k, _)| p2.time(k))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{case}: eps {} delta {} over until {last_over} s",
+            out.eps, out.delta
+        );
+        match case {
+            "fast" => {
+                assert_eq!((out.eps, out.delta), second, "{out:?}");
+                assert!(
+                    last_over > 0.0 && last_over < 3.0,
+                    "over until {last_over} s"
+                );
+            }
+            "low" => assert_eq!((out.eps, out.delta), (s.eps_final, soft), "{out:?}"),
+            _ => {
+                assert_eq!(out.eps, s.eps_final, "{out:?}");
+                assert!(out.delta < soft, "{out:?}");
+            }
+        }
+        if case != "fast" {
+            assert_eq!(last_over, 0.0, "{case}");
+        }
+    }
 }
 
 /// The monitor names the first tolerance a touchdown misses.

@@ -9,8 +9,9 @@ use crate::validate::{check, positive, InputError};
 pub enum Replanning {
     /// Never: the first plan is flown with the regulator's feedback alone.
     Off,
-    /// A fixed number of Newton steps at the last barrier stage from the
-    /// shifted plan ([`crate::pronto::solve_real_time`]).
+    /// A fixed number of Newton steps from the shifted plan, at the last
+    /// barrier stage (at the second if its projection violates a state
+    /// bound; [`crate::pronto::solve_real_time`]).
     RealTime {
         /// Newton steps per replan (at least 1).
         iterations: usize,

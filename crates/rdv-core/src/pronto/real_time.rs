@@ -1,20 +1,26 @@
 //! Real-time iterations (solver.md §8): a replan that takes a fixed number
-//! of Newton steps at the last barrier stage from the stored plan, so that
-//! its time is bounded and nearly constant. No repair window and no
+//! of Newton steps from the stored plan, at the last barrier stage (at the
+//! second if the plan's projection violates a state bound), so that its
+//! time is bounded and nearly constant. No repair window and no
 //! feasibility phase: the relaxed barrier keeps an infeasible projection's
 //! merit finite, and each step moves it back towards the constraints.
 
-use super::continuation::{Iterated, SecondOrderPolicy, Stage};
+use super::continuation::{next_stage, Iterated, SecondOrderPolicy, Stage};
 use super::merit::Which;
 use super::record::SolverPhase;
 use super::{check_setup, first_stage, unsolved, Environment, FailureSite};
 use super::{Outcome, Pronto, Settings, Status, Workspace};
+use crate::constraints::CONSTRAINTS;
 use crate::problem::Problem;
 
-/// Solves `problem` by `iterations` Newton steps at the last barrier stage
-/// from the trajectory in `workspace` (a shifted, possibly retrimmed plan,
-/// see [`Workspace::shift`]), projected from the new initial state with the
-/// stored regulator gains (solver.md §8).
+/// Solves `problem` by `iterations` Newton steps from the trajectory in
+/// `workspace` (a shifted, possibly retrimmed plan, see
+/// [`Workspace::shift`]), projected from the new initial state with the
+/// stored regulator gains (solver.md §8): at the last barrier stage, with
+/// `delta` inside the projection's smallest margin; with the second
+/// stage's `delta` if it violates input bounds alone; at the second stage
+/// (`eps` and `delta` as the continuation's second) if it violates a state
+/// bound. The outcome's `eps` says which stage.
 ///
 /// Returns [`Status::IterationLimit`] after the steps (the expected end:
 /// the trajectory is the best one so far, dynamically feasible),
@@ -53,16 +59,26 @@ pub fn solve_real_time(
     }
     solver.accept();
     let mut sp = first_stage(settings);
-    sp.eps = settings.eps_final;
-    // the margins do not depend on delta: evaluate, choose it, revalue
+    // the margins depend on neither eps nor delta: evaluate, choose them,
+    // revalue
     let margin = solver.evaluate(&sp, Which::Current).smallest_margin;
-    sp.delta = if margin > 0.0 {
-        (0.5 * margin).min(settings.delta_initial)
+    let soft = settings.delta_initial * settings.delta_factor;
+    if margin > 0.0 {
+        sp.eps = settings.eps_final;
+        sp.delta = (0.5 * margin).min(settings.delta_initial);
+    } else if solver.state_margin() > 0.0 {
+        // input bounds alone violated (in turbulence, by the feedback at
+        // the first knots): the last stage, with the second stage's
+        // relaxation, finite and not yet stiff (the second stage there
+        // cost landings, docs/campaign.md)
+        sp.eps = settings.eps_final;
+        sp.delta = soft;
     } else {
-        // a projection over a constraint: the second stage's relaxation,
-        // finite and not yet stiff
-        settings.delta_initial * settings.delta_factor
-    };
+        // a state bound violated: the second stage's barrier. At the last
+        // stage's eps its relaxation prices a violation a thousandth as
+        // much, and the steps trade long violations for tracking
+        next_stage(&mut sp, settings, settings.eps_final);
+    }
     // the stored gains projected the start; the steps keep them
     solver.regulator = Some((solver.stage, problem.steps));
     let result = solver.steps(&sp, iterations);
@@ -72,6 +88,21 @@ pub fn solve_real_time(
 }
 
 impl Pronto<'_, '_, '_> {
+    /// The smallest margin of the state constraints (those that involve
+    /// no input) the last evaluation of the current trajectory kept.
+    fn state_margin(&self) -> f64 {
+        let knots = self.knots.iter().take(self.n + 1);
+        knots
+            .flat_map(|kn| {
+                let margins = kn.barrier.current.margins.iter();
+                margins
+                    .zip(CONSTRAINTS.iter())
+                    .filter(|(_, c)| !c.involves_input)
+            })
+            .map(|(z, _)| *z)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Up to `iterations` Newton iterations at the last stage `sp`.
     fn steps(
         &mut self,
