@@ -25,11 +25,13 @@ use crate::problem::Problem;
 /// Returns [`Status::IterationLimit`] after the steps (the expected end:
 /// the trajectory is the best one so far, dynamically feasible),
 /// [`Status::Converged`] if a step's decrement was already within the
-/// tolerance, [`Status::TimeLimit`] when `settings.max_time` (the replan's
-/// deadline, through `env`'s clock) ran out first, or a failure. With no
-/// usable stored plan (a projection that leaves the finite numbers) the
-/// workspace holds the initial trajectory of model.md §8 and the status is
-/// a numerical failure at the start. `settings.warm_start` is ignored.
+/// tolerance (at the stage the outcome's `eps` names: at the second stage
+/// that is not the problem's optimum), [`Status::TimeLimit`] when
+/// `settings.max_time` (the replan's deadline, through `env`'s clock) ran
+/// out first, or a failure. With no usable stored plan (a projection that
+/// leaves the finite numbers) the workspace holds the initial trajectory
+/// of model.md §8 and the status is a numerical failure at the start.
+/// `settings.warm_start` is ignored.
 pub fn solve_real_time(
     problem: &Problem,
     settings: &Settings,
@@ -103,7 +105,8 @@ impl Pronto<'_, '_, '_> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Up to `iterations` Newton iterations at the last stage `sp`.
+    /// Up to `iterations` Newton iterations at the stage `sp`, ended by its
+    /// tolerance as the last stage's would be.
     fn steps(
         &mut self,
         sp: &crate::problem::StageParams,
