@@ -64,22 +64,21 @@ pub fn solve_real_time(
     // the margins depend on neither eps nor delta: evaluate, choose them,
     // revalue
     let margin = solver.evaluate(&sp, Which::Current).smallest_margin;
-    let soft = settings.delta_initial * settings.delta_factor;
     if margin > 0.0 {
         sp.eps = settings.eps_final;
         sp.delta = (0.5 * margin).min(settings.delta_initial);
-    } else if solver.state_margin() > 0.0 {
-        // input bounds alone violated (in turbulence, by the feedback at
-        // the first knots): the last stage, with the second stage's
-        // relaxation, finite and not yet stiff (the second stage there
-        // cost landings, docs/campaign.md)
-        sp.eps = settings.eps_final;
-        sp.delta = soft;
     } else {
-        // a state bound violated: the second stage's barrier. At the last
-        // stage's eps its relaxation prices a violation a thousandth as
+        // a start over a bound: the second stage's barrier, its relaxation
+        // finite and not yet stiff. Over a state bound, its eps too: at the
+        // last stage's that relaxation prices a violation a thousandth as
         // much, and the steps trade long violations for tracking
         next_stage(&mut sp, settings, settings.eps_final);
+        if solver.state_margin() > 0.0 {
+            // input bounds alone (in turbulence, the feedback at the first
+            // knots): the last stage's eps (the second stage's there cost
+            // landings, docs/campaign.md)
+            sp.eps = settings.eps_final;
+        }
     }
     // the stored gains projected the start; the steps keep them
     solver.regulator = Some((solver.stage, problem.steps));
