@@ -128,6 +128,14 @@ fn real_time_iterations_take_the_steps_asked() {
     );
 }
 
+/// Where the real-time test below starts its replan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Start {
+    OnThePlan,
+    OverInputBounds,
+    OverAStateBound,
+}
+
 /// A real-time replan whose projection starts over a state bound takes its
 /// steps at the continuation's second barrier stage; one within every
 /// bound, or over input bounds alone, at the last (solver.md §8). Beside
@@ -157,9 +165,9 @@ fn real_time_steps_from_over_a_state_bound_take_the_second_stage() {
     let second = (s.eps_initial * s.eps_factor, soft);
     let mut log = vec![IterationRecord::default(); 10];
     for (x0, case) in [
-        (knots[10].plan.x, "on the plan"),
-        (low, "low"),
-        (fast, "fast"),
+        (knots[10].plan.x, Start::OnThePlan),
+        (low, Start::OverInputBounds),
+        (fast, Start::OverAStateBound),
     ] {
         let p2 = p.advance(10, &x0).unwrap();
         let mut shifted = knots.clone();
@@ -168,7 +176,7 @@ fn real_time_steps_from_over_a_state_bound_take_the_second_stage() {
         let out = solve_real_time(&p2, &s, 3, &mut ws, &mut Silent);
         assert!(
             matches!(out.status, Status::IterationLimit | Status::Converged),
-            "{case}: {out:?}"
+            "{case:?}: {out:?}"
         );
         // the last time over airspeed_max [s]
         let last_over = ws
@@ -179,25 +187,27 @@ fn real_time_steps_from_over_a_state_bound_take_the_second_stage() {
             .map(|(k, _)| p2.time(k))
             .fold(0.0, f64::max);
         eprintln!(
-            "{case}: eps {} delta {} over until {last_over} s",
+            "{case:?}: eps {} delta {} over until {last_over} s",
             out.eps, out.delta
         );
         match case {
-            "fast" => {
+            Start::OverAStateBound => {
                 assert_eq!((out.eps, out.delta), second, "{out:?}");
                 assert!(
                     last_over > 0.0 && last_over < 3.0,
                     "over until {last_over} s"
                 );
             }
-            "low" => assert_eq!((out.eps, out.delta), (s.eps_final, soft), "{out:?}"),
-            _ => {
+            Start::OverInputBounds => {
+                assert_eq!((out.eps, out.delta), (s.eps_final, soft), "{out:?}")
+            }
+            Start::OnThePlan => {
                 assert_eq!(out.eps, s.eps_final, "{out:?}");
                 assert!(out.delta < soft, "{out:?}");
             }
         }
-        if case != "fast" {
-            assert_eq!(last_over, 0.0, "{case}");
+        if case != Start::OverAStateBound {
+            assert_eq!(last_over, 0.0, "{case:?}");
         }
     }
 }
