@@ -251,7 +251,10 @@ impl Model {
     }
 
     /// Maps inertial UAV and UGV states to the error state of model.md §4:
-    /// `e = R_z(chi_G)^T (p_A - p_G)`.
+    /// `e = R_z(chi_G)^T (p_A - p_G)`. The course error `chi_A - chi_G`
+    /// is taken in `[-pi, pi]` \[rad\]: a course of 358 deg and one of -2
+    /// deg are the same flight, and the cost and the docking constraint
+    /// compare the error with zero.
     pub fn to_error(&self, a: &UavState, g: &UgvState) -> [f64; NX] {
         let chi_g = self.path.heading_at(g.arc_length);
         let (c, s) = (libm::cos(chi_g), libm::sin(chi_g));
@@ -263,7 +266,7 @@ impl Model {
             a.position[2],
             a.speed - g.speed,
             a.flight_path,
-            a.course - chi_g,
+            principal_angle(a.course - chi_g),
             a.roll,
             g.speed,
             g.arc_length,
@@ -295,5 +298,16 @@ impl Model {
             arc_length: sg,
         };
         (uav, ugv)
+    }
+}
+
+/// `angle` \[rad\] moved by whole turns into `[-pi, pi]`; an angle already
+/// there is returned as it is, to the bit.
+fn principal_angle(angle: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    if (-PI..=PI).contains(&angle) || !angle.is_finite() {
+        angle
+    } else {
+        angle - TAU * libm::round(angle / TAU)
     }
 }

@@ -489,3 +489,34 @@ fn inertial_map_round_trip() {
         }
     }
 }
+
+#[test]
+fn course_error_is_the_same_for_courses_whole_turns_apart() {
+    use std::f64::consts::{PI, TAU};
+    let sc = Scenario::turn90();
+    let model = sc.model();
+    let mut rng = Rng(7);
+    for _ in 0..50 {
+        let (x, _) = random_point(&mut rng);
+        let (a, g) = model.to_inertial(&x);
+        for turns in [-3.0, -1.0, 1.0, 2.0] {
+            let spun = UavState {
+                course: a.course + turns * TAU,
+                ..a
+            };
+            let e = model.to_error(&spun, &g);
+            assert!(
+                (e[state::ECHI] - x[state::ECHI]).abs() < 1e-12,
+                "{turns} turns: {} vs {}",
+                e[state::ECHI],
+                x[state::ECHI]
+            );
+            assert!(e[state::ECHI].abs() <= PI);
+        }
+    }
+    // a course of 358 deg against a road heading north is -2 deg off it
+    let (mut a, g) = model.to_inertial(&[0.0, 0.0, -50.0, 0.0, 0.0, 0.0, 0.0, 18.0, 0.0]);
+    a.course = 358f64.to_radians();
+    let e = model.to_error(&a, &g)[state::ECHI].to_degrees();
+    assert!((e + 2.0).abs() < 1e-9, "{e} deg");
+}

@@ -220,6 +220,28 @@ fn paper_behaviour_on_the_straight_line() {
     assert!(highest <= 1e-6, "e_z reaches {highest:e}");
 }
 
+/// A start course a whole turn from the scenario's is the same start: the
+/// solve from 45 deg + 360 deg ends where the one from 45 deg does. Before
+/// the course error was taken in `[-pi, pi]` it stalled at its first
+/// iteration with a docking misalignment of 360 deg (turn90 campaign
+/// episodes drawing a course just under 360 deg).
+#[test]
+fn a_start_course_a_whole_turn_away_is_the_same_start() {
+    let sc = Scenario::straight();
+    let mut spun = sc;
+    spun.uav0.course += std::f64::consts::TAU;
+    let (a, b) = (solved(&sc, 0.5), solved(&spun, 0.5));
+    assert_eq!(b.outcome.status, Status::Converged, "{:?}", b.outcome);
+    assert_eq!(a.outcome.iterations, b.outcome.iterations);
+    let rel = (a.outcome.cost - b.outcome.cost).abs() / a.outcome.cost;
+    assert!(
+        rel < 1e-9,
+        "costs {} and {}",
+        a.outcome.cost,
+        b.outcome.cost
+    );
+}
+
 #[test]
 fn iteration_budget_returns_best_so_far() {
     let settings = Settings {
