@@ -234,3 +234,27 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
         assert_eq!(row.outcome, Outcome::Landed, "{episode}: {}", row.reason);
     }
 }
+
+/// An episode whose first plan is not flown is a safe abort, and its row
+/// reports that solve's status and the iterations it took, not 0: light
+/// episode 53 (seed 1), whose first plan stalls (docs/campaign.md).
+#[test]
+fn a_first_plan_not_flown_reports_its_status_and_iterations() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (base, _) =
+        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
+    let d = std::fs::read_to_string(root.join("scenarios/campaigns/straight_light.toml")).unwrap();
+    let d = Dispersions::parse(&d, "straight_light.toml").unwrap();
+    let (row, sim) = fly(&base, &d, 1, 53).unwrap();
+    assert_eq!(row.outcome, Outcome::Aborted);
+    assert_eq!(
+        row.reason,
+        "the first plan did not converge (stalled): not engaged"
+    );
+    assert_eq!(row.first_plan.0, "stalled");
+    // 158 iterations on 2026-12-24; rows before then said 0
+    assert!(row.first_plan.1 >= 100, "{:?}", row.first_plan);
+    assert!(sim.is_none());
+}

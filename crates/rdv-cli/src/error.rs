@@ -30,10 +30,14 @@ pub enum Error {
     },
     /// Any other bad usage.
     Usage(String),
-    /// A simulated flight's first plan did not converge (its status named):
-    /// the onboard loop never engaged. Exit 3, as a solve that did not
-    /// converge.
-    NoFirstPlan(String),
+    /// A simulated flight's first plan did not converge: the onboard loop
+    /// never engaged. Exit 3, as a solve that did not converge.
+    NoFirstPlan {
+        /// The solve's status, by name.
+        status: String,
+        /// The Newton iterations the solve took.
+        iterations: usize,
+    },
     /// The scenario fails the feasibility pre-check (docs/feasibility.md):
     /// no solve is started. Exit 2, as other bad input.
     Infeasible {
@@ -91,7 +95,7 @@ impl Error {
         match self {
             Error::Internal(_) | Error::Output(_) => 1,
             Error::ClosedOutput => 141,
-            Error::NoFirstPlan(_) => 3,
+            Error::NoFirstPlan { .. } => 3,
             _ => 2,
         }
     }
@@ -186,12 +190,11 @@ impl fmt::Display for Error {
             }
             Error::Io { path, message } => write!(f, "{path}: {message}"),
             Error::Usage(m) => write!(f, "{m}"),
-            Error::NoFirstPlan(status) => {
-                write!(
-                    f,
-                    "the first plan did not converge ({status}): the onboard loop did not engage"
-                )
-            }
+            Error::NoFirstPlan { status, iterations } => write!(
+                f,
+                "the first plan did not converge ({status} after {iterations} iterations): \
+                 the onboard loop did not engage"
+            ),
             Error::Infeasible {
                 scenario,
                 k_aggr,

@@ -222,8 +222,8 @@ fn paper_behaviour_on_the_straight_line() {
 
 /// A start course a whole turn from the scenario's is the same start: the
 /// solve from 45 deg + 360 deg ends where the one from 45 deg does. Before
-/// the course error was taken in `[-pi, pi]` it stalled at its first
-/// iteration with a docking misalignment of 360 deg (turn90 campaign
+/// the course error was taken in `[-pi, pi]` it stalled before its first
+/// Newton step with a docking misalignment of 360 deg (turn90 campaign
 /// episodes drawing a course just under 360 deg).
 #[test]
 fn a_start_course_a_whole_turn_away_is_the_same_start() {

@@ -297,7 +297,7 @@ pub fn fly(
     let text = file.to_toml();
     let sim = match simulate(&file, &text, k, &overrides, Caller::Log) {
         Ok(sim) => sim,
-        Err(Error::NoFirstPlan(status)) => {
+        Err(Error::NoFirstPlan { status, iterations }) => {
             let row = EpisodeRow {
                 episode,
                 seed: draw.seed,
@@ -306,7 +306,7 @@ pub fn fly(
                 values,
                 touchdown: None,
                 go_around_s: None,
-                first_plan: (status, 0),
+                first_plan: (status, iterations),
                 worst_violation: vec![0.0; CONSTRAINTS.len()],
                 replans: [0; 3],
                 replan_time_s: [f64::NAN; 2],

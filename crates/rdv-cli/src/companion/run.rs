@@ -431,7 +431,9 @@ fn fly(shared: &Shared, mission: &Mission, first: Engagement, dt: f64) -> Result
             Ok((l, _)) => l,
             Err(e) => {
                 let why = match e {
-                    rdv_core::onboard::LoopError::FirstPlan(s) => format!("no plan ({})", s.name()),
+                    rdv_core::onboard::LoopError::FirstPlan(o) => {
+                        format!("no plan ({})", o.status.name())
+                    }
                     other => format!("no plan ({other:?})"),
                 };
                 shared.enter(Phase::Waiting(why));

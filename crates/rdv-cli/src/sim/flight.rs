@@ -246,7 +246,10 @@ pub fn fly(
             |e| match e {
                 LoopError::Settings(e) => Error::from_core(e),
                 LoopError::Memory => Error::Internal("onboard loop memory".into()),
-                LoopError::FirstPlan(s) => Error::NoFirstPlan(s.name().to_string()),
+                LoopError::FirstPlan(o) => Error::NoFirstPlan {
+                    status: o.status.name().to_string(),
+                    iterations: o.iterations,
+                },
             },
         )?;
     let first_path = path_of(problem, onboard.plan());

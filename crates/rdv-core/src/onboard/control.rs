@@ -91,8 +91,9 @@ pub enum LoopError {
     Settings(crate::validate::InputError),
     /// The two plan buffers are smaller than the problem.
     Memory,
-    /// The first plan's solve ended with this status.
-    FirstPlan(Status),
+    /// The first plan's solve ended with this outcome (its status, and
+    /// the iterations it took to fail), which the loop does not fly.
+    FirstPlan(Outcome),
 }
 
 /// The caller's memory for the loop: two plan buffers of at least
@@ -161,7 +162,7 @@ impl<'m> OnboardLoop<'m> {
         let mut ws = Workspace::new(mem.plan, mem.log);
         let outcome = solve(&this.problem, &this.solver, &mut ws, env);
         if !this.flyable(&outcome) {
-            return Err(LoopError::FirstPlan(outcome.status));
+            return Err(LoopError::FirstPlan(outcome));
         }
         this.prediction = predict(&this.problem, this.plan());
         Ok((this, outcome))
