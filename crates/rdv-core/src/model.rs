@@ -302,8 +302,8 @@ impl Model {
 }
 
 /// `angle` \[rad\] moved by whole turns into `[-pi, pi]`; an angle already
-/// there is returned as it is, to the bit.
-fn principal_angle(angle: f64) -> f64 {
+/// there is returned as it is, to the bit (a non-finite one too).
+pub fn principal_angle(angle: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
     if (-PI..=PI).contains(&angle) || !angle.is_finite() {
         angle

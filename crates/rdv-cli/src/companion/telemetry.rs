@@ -365,10 +365,8 @@ impl Telemetry {
             speed,
             arc_length: arc,
         };
-        let mut x = model.to_error(&uav, &ugv);
-        // the course error continues across +-pi as the model's does
-        x[rdv_core::model::state::ECHI] =
-            crate::sim::sensors::wrap(x[rdv_core::model::state::ECHI]);
+        // the course error comes in [-pi, pi] (Model::to_error)
+        let x = model.to_error(&uav, &ugv);
         let wind = self.wind_in(placement).unwrap_or(*default_wind);
         x.iter()
             .all(|v| v.is_finite())

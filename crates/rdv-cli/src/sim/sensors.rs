@@ -4,7 +4,7 @@
 //! wind at the UAV plus a bias.
 
 use super::truth::Truth;
-use rdv_core::model::{Model, UavState, UgvState, NX};
+use rdv_core::model::{principal_angle, Model, UavState, UgvState, NX};
 use rdv_core::wind::Wind;
 
 /// The noise of the measurements and of the wind estimate (defaults: an
@@ -113,7 +113,7 @@ impl Estimator {
             speed: libm::sqrt(horizontal * horizontal + v[2] * v[2]),
             flight_path: libm::atan2(-v[2], horizontal),
             // the course continues the true one's turns (atan2 wraps)
-            course: a.course + wrap(libm::atan2(v[1], v[0]) - a.course),
+            course: a.course + principal_angle(libm::atan2(v[1], v[0]) - a.course),
             roll: a.roll + s.roll * n[6],
         };
         let arc = truth.ugv_arc + s.ugv_arc * n[7];
@@ -140,16 +140,5 @@ impl Estimator {
                 down: self.wind[2] + b[2],
             },
         }
-    }
-}
-
-/// An angle wrapped into `(-pi, pi]` \[rad\].
-pub(crate) fn wrap(a: f64) -> f64 {
-    let tau = 2.0 * core::f64::consts::PI;
-    let r = a - tau * libm::floor((a + core::f64::consts::PI) / tau);
-    if r <= -core::f64::consts::PI {
-        r + tau
-    } else {
-        r
     }
 }
