@@ -206,6 +206,17 @@ fn bad_dispersion_files_exit_2_naming_the_key() {
     assert!(rdv_cli::campaign::dispersions::Dispersions::parse(&out, "printed").is_ok());
 }
 
+/// The reference light campaign: the straight scenario and the text of
+/// its dispersion file.
+fn light_campaign() -> (rdv_cli::scenario_file::ScenarioFile, String) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (base, _) =
+        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(root.join("scenarios/campaigns/straight_light.toml")).unwrap();
+    (base, text)
+}
+
 /// Episodes 2 and 11 of the reference light campaign (seed 1) abort after
 /// three failed replans with one real-time Newton step per replan, and
 /// land with the default of three (docs/campaign.md, "Real-time steps
@@ -214,11 +225,7 @@ fn bad_dispersion_files_exit_2_naming_the_key() {
 fn the_default_replan_steps_land_episodes_one_step_aborted() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (base, _) =
-        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
-    let text =
-        std::fs::read_to_string(root.join("scenarios/campaigns/straight_light.toml")).unwrap();
+    let (base, text) = light_campaign();
     assert!(text.contains("replan_steps           = { fixed = 3 }"));
     let one_step = text.replace(
         "replan_steps           = { fixed = 3 }",
@@ -242,11 +249,8 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
 fn a_first_plan_not_flown_reports_its_status_and_iterations() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (base, _) =
-        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
-    let d = std::fs::read_to_string(root.join("scenarios/campaigns/straight_light.toml")).unwrap();
-    let d = Dispersions::parse(&d, "straight_light.toml").unwrap();
+    let (base, text) = light_campaign();
+    let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let (row, sim) = fly(&base, &d, 1, 53).unwrap();
     assert_eq!(row.outcome, Outcome::Aborted);
     assert_eq!(
