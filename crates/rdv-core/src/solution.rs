@@ -38,35 +38,38 @@ fn at(x: &crate::rk4::State, i: usize) -> f64 {
 /// between the two knots around the crossing).
 pub fn rendezvous(problem: &Problem, knots: &[Knot]) -> Option<Rendezvous> {
     let t_m = problem.descent.spec.t_m;
-    let mut prev: Option<(f64, &Knot)> = None;
-    for (k, kn) in knots.iter().enumerate() {
-        let t = problem.time(k);
-        if t > t_m {
-            let ez = at(&kn.plan.x, state::EZ);
-            if ez >= RENDEZVOUS_HEIGHT {
-                let (w, a) = match prev {
-                    Some((tp, pk))
-                        if at(&pk.plan.x, state::EZ) < RENDEZVOUS_HEIGHT && tp >= t_m =>
-                    {
-                        let ep = at(&pk.plan.x, state::EZ);
-                        ((RENDEZVOUS_HEIGHT - ep) / (ez - ep), pk)
-                    }
-                    _ => (1.0, kn),
-                };
-                let lerp = |i: usize| at(&a.plan.x, i) + w * (at(&kn.plan.x, i) - at(&a.plan.x, i));
-                let ta = t - problem.dt * (1.0 - w);
-                return Some(Rendezvous {
-                    time: ta - t_m,
-                    e_x: lerp(state::EX),
-                    e_y: lerp(state::EY),
-                    e_chi: lerp(state::ECHI),
-                    e_v: lerp(state::EV),
-                });
-            }
+    let k = touchdown_knot(problem, knots)?;
+    let kn = knots.get(k)?;
+    let t = problem.time(k);
+    let prev = k
+        .checked_sub(1)
+        .and_then(|j| Some((problem.time(j), knots.get(j)?)));
+    let (w, a) = match prev {
+        Some((tp, pk)) if at(&pk.plan.x, state::EZ) < RENDEZVOUS_HEIGHT && tp >= t_m => {
+            let (ep, ez) = (at(&pk.plan.x, state::EZ), at(&kn.plan.x, state::EZ));
+            ((RENDEZVOUS_HEIGHT - ep) / (ez - ep), pk)
         }
-        prev = Some((t, kn));
-    }
-    None
+        _ => (1.0, kn),
+    };
+    let lerp = |i: usize| at(&a.plan.x, i) + w * (at(&kn.plan.x, i) - at(&a.plan.x, i));
+    let ta = t - problem.dt * (1.0 - w);
+    Some(Rendezvous {
+        time: ta - t_m,
+        e_x: lerp(state::EX),
+        e_y: lerp(state::EY),
+        e_chi: lerp(state::ECHI),
+        e_v: lerp(state::EV),
+    })
+}
+
+/// The plan's touchdown: the first knot after `t_m` at the rendezvous
+/// height (`e_z >= -0.1 m`), `None` if the plan never reaches it.
+pub fn touchdown_knot(problem: &Problem, knots: &[Knot]) -> Option<usize> {
+    let t_m = problem.descent.spec.t_m;
+    knots
+        .iter()
+        .enumerate()
+        .position(|(k, kn)| problem.time(k) > t_m && at(&kn.plan.x, state::EZ) >= RENDEZVOUS_HEIGHT)
 }
 
 /// How one scalar constraint fared over the trajectory.

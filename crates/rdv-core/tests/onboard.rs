@@ -212,6 +212,42 @@ fn real_time_steps_from_over_a_state_bound_take_the_second_stage() {
     }
 }
 
+/// A real-time replan whose projection breaks the ground bound only after
+/// its own touchdown takes its steps at the last barrier stage, and its
+/// plan lands. After the touchdown the UAV rides the deck, a few
+/// centimetres under the bound is contact, and at the second stage's `eps`
+/// the ground barrier would hold the plan `sqrt(eps / Q_ez)`, 0.32 m, above
+/// the deck until the horizon's end (solver.md §8). Built here by lowering
+/// the stored plan 3 cm under the deck from a second after its touchdown.
+#[test]
+fn real_time_steps_over_the_ground_after_the_touchdown_stay_at_the_last_stage() {
+    use rdv_core::solution::touchdown_knot;
+    let (p, knots) = plan();
+    let s = Settings::default();
+    let mut low = knots.clone();
+    let touchdown = touchdown_knot(&p, &low).unwrap();
+    for kn in low.iter_mut().skip(touchdown + 10) {
+        kn.plan.x[state::EZ] = 0.03;
+    }
+    let p2 = p.advance(10, &low[10].plan.x).unwrap();
+    let mut log = vec![IterationRecord::default(); 10];
+    let mut ws = Workspace::new(&mut low, &mut log);
+    ws.shift(10);
+    let out = solve_real_time(&p2, &s, 3, &mut ws, &mut Silent);
+    assert!(
+        matches!(out.status, Status::IterationLimit | Status::Converged),
+        "{out:?}"
+    );
+    assert_eq!(out.eps, s.eps_final, "{out:?}");
+    let k = touchdown_knot(&p2, ws.knots()).unwrap();
+    assert!(p2.time(k) < p.time(touchdown) + 1.0, "touchdown late");
+    let highest = ws.knots()[k..]
+        .iter()
+        .map(|kn| -kn.plan.x[state::EZ])
+        .fold(f64::MIN, f64::max);
+    assert!(highest < 0.1, "floats {highest} m above the deck");
+}
+
 /// The monitor names the first tolerance a touchdown misses.
 #[test]
 fn the_monitor_names_the_tolerance_missed() {

@@ -1,6 +1,7 @@
 //! Real-time iterations (solver.md §8): a replan that takes a fixed number
 //! of Newton steps from the stored plan, at the last barrier stage (at the
-//! second if the plan's projection violates a state bound), so that its
+//! second if the plan's projection violates a state bound before its
+//! touchdown), so that its
 //! time is bounded and nearly constant. No repair window and no
 //! feasibility phase: the relaxed barrier keeps an infeasible projection's
 //! merit finite, and each step moves it back towards the constraints.
@@ -18,9 +19,10 @@ use crate::problem::Problem;
 /// [`Workspace::shift`]), projected from the new initial state with the
 /// stored regulator gains (solver.md §8): at the last barrier stage, with
 /// `delta` inside the projection's smallest margin; with the second
-/// stage's `delta` if it violates input bounds alone; at the second stage
-/// (`eps` and `delta` as the continuation's second) if it violates a state
-/// bound. The outcome's `eps` says which stage.
+/// stage's `delta` if it violates input bounds alone (or state bounds only
+/// after its touchdown); at the second stage (`eps` and `delta` as the
+/// continuation's second) if it violates a state bound up to its
+/// touchdown. The outcome's `eps` says which stage.
 ///
 /// Returns [`Status::IterationLimit`] after the steps (the expected end:
 /// the trajectory is the best one so far, dynamically feasible),
@@ -73,10 +75,12 @@ pub fn solve_real_time(
         // last stage's that relaxation prices a violation a thousandth as
         // much, and the steps trade long violations for tracking
         next_stage(&mut sp, settings, settings.eps_final);
-        if solver.state_margin() > 0.0 {
+        if solver.state_margin_to_touchdown() > 0.0 {
             // input bounds alone (in turbulence, the feedback at the first
-            // knots): the last stage's eps (the second stage's there cost
-            // landings, docs/campaign.md)
+            // knots), or a state bound only after the touchdown: the last
+            // stage's eps (the second stage's there cost landings, and
+            // after the touchdown it holds the plan off the deck;
+            // docs/campaign.md)
             sp.eps = settings.eps_final;
         }
     }
@@ -90,9 +94,15 @@ pub fn solve_real_time(
 
 impl Pronto<'_, '_, '_> {
     /// The smallest margin of the state constraints (those that involve
-    /// no input) the last evaluation of the current trajectory kept.
-    fn state_margin(&self) -> f64 {
-        let knots = self.knots.iter().take(self.n + 1);
+    /// no input) the last evaluation of the current trajectory kept, up to
+    /// its touchdown (all knots if it has none). After it the UAV rides the
+    /// deck, and the ground bound violated by centimetres there is contact:
+    /// the second stage's barrier would hold the plan `sqrt(eps / Q_ez)`,
+    /// 0.32 m, above the deck, floating instead of landing (solver.md §8).
+    fn state_margin_to_touchdown(&self) -> f64 {
+        let flown = self.knots.get(..=self.n).unwrap_or(&[]);
+        let last = crate::solution::touchdown_knot(self.p, flown).unwrap_or(self.n);
+        let knots = self.knots.iter().take(last.min(self.n) + 1);
         knots
             .flat_map(|kn| {
                 let margins = kn.barrier.current.margins.iter();
