@@ -217,10 +217,10 @@ fn light_campaign() -> (rdv_cli::scenario_file::ScenarioFile, String) {
     (base, text)
 }
 
-/// Episodes 2 and 11 of the reference light campaign (seed 1) abort after
+/// Episodes 5 and 19 of the reference light campaign (seed 1) abort after
 /// three failed replans with one real-time Newton step per replan, and
-/// land with the default of three (docs/campaign.md, "Real-time steps
-/// over a state bound").
+/// land with the default of three (docs/campaign.md, "No replans below
+/// the commit height").
 #[test]
 fn the_default_replan_steps_land_episodes_one_step_aborted() {
     use rdv_cli::campaign::dispersions::Dispersions;
@@ -233,7 +233,7 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
     );
     let default = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let one = Dispersions::parse(&one_step, "one step").unwrap();
-    for episode in [2, 11] {
+    for episode in [5, 19] {
         let (row, _) = fly(&base, &one, 1, episode).unwrap();
         assert_eq!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
         assert_eq!(row.reason, "3 replans in a row failed");
@@ -261,4 +261,30 @@ fn a_first_plan_not_flown_reports_its_status_and_iterations() {
     // 158 iterations on 2026-12-24; rows before then said 0
     assert!(row.first_plan.1 >= 100, "{:?}", row.first_plan);
     assert!(sim.is_none());
+}
+
+/// Light episode 13 (seed 1) meets a gust in its last two seconds that
+/// puts the UAV below the plan, and a replan below 2 m takes that sink as
+/// its start. Committed at 0.5 m (the default until 2026-12-24) it touches
+/// down sinking too fast; committed at the default 2 m, the tracking flies
+/// the plan in force to touchdown and it lands (docs/campaign.md, "No
+/// replans below the commit height").
+#[test]
+fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let (base, text) = light_campaign();
+    let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
+    let mut low = base.clone();
+    let mut onboard = low.onboard.clone().unwrap_or_default();
+    assert_eq!(onboard.commit_height_m, 2.0);
+    onboard.commit_height_m = 0.5;
+    low.onboard = Some(onboard);
+    let (row, _) = fly(&low, &d, 1, 13).unwrap();
+    assert_eq!(row.outcome, Outcome::Missed, "{}", row.reason);
+    assert_eq!(row.reason, "touched down outside the sink rate tolerance");
+    let (row, _) = fly(&base, &d, 1, 13).unwrap();
+    assert_eq!(row.outcome, Outcome::Landed, "{}", row.reason);
+    let sink = row.touchdown.map(|t| t[5]);
+    assert!(sink.is_some_and(|s| s < 1.0), "sink rate {sink:?} m/s");
 }

@@ -361,6 +361,10 @@ fn bad_simulation_keys_are_named() {
             "[onboard]\nposition_weight = 0.0\n",
             "onboard.position_weight",
         ),
+        (
+            "[onboard]\ncommit_height_m = 5.0\n",
+            "onboard.commit_height_m",
+        ),
         ("[touchdown]\ne_x_m = -0.5\n", "touchdown.e_x_m"),
         (
             "[[simulation.gust]]\nstart_s = 1.0\nlength_m = 0.0\n",

@@ -147,7 +147,7 @@ fn an_onboard_flight_allocates_nothing() {
     for i in 0.. {
         let t = i as f64 * dt;
         COUNTED.with(|c| c.set(true));
-        if onboard.replan_due(t) {
+        if onboard.replan_due(t, &x) {
             let r = onboard.replan(t, &x, &truth.wind, &mut Silent);
             replans += usize::from(r.used);
         }

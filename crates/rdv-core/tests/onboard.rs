@@ -383,7 +383,8 @@ fn the_go_around_climbs_from_a_fast_descent() {
 }
 
 /// Replans fall due at whole periods into the plan in force, not at its
-/// start nor its end, and never with replanning off.
+/// start nor its end, not below the commit height, and never with
+/// replanning off.
 #[test]
 fn replans_fall_due_at_whole_periods() {
     let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
@@ -406,11 +407,24 @@ fn replans_fall_due_at_whole_periods() {
         };
         let (onboard, _) =
             OnboardLoop::new(p, Settings::default(), settings, memory, &mut Silent).unwrap();
-        assert!(!onboard.replan_due(0.0));
-        assert_eq!(onboard.replan_due(1.0), due);
-        assert_eq!(onboard.replan_due(7.0), due);
-        assert!(!onboard.replan_due(1.02));
-        assert!(!onboard.replan_due(p.time(p.steps)));
+        let x = p.x0;
+        assert!(!onboard.replan_due(0.0, &x));
+        assert_eq!(onboard.replan_due(1.0, &x), due);
+        assert_eq!(onboard.replan_due(7.0, &x), due);
+        assert!(!onboard.replan_due(1.02, &x));
+        assert!(!onboard.replan_due(p.time(p.steps), &x));
+        // below the commit height the plan in force is flown to touchdown;
+        // a non-finite height is not below it (that replan fails, counted)
+        let floor = settings.commit_height;
+        let at_height = |h: f64| {
+            let mut x = p.x0;
+            x[state::EZ] = -h;
+            x
+        };
+        assert_eq!(onboard.replan_due(7.0, &at_height(floor)), due);
+        assert!(!onboard.replan_due(7.0, &at_height(0.9 * floor)));
+        assert!(!onboard.replan_due(7.0, &at_height(0.0)));
+        assert_eq!(onboard.replan_due(7.0, &at_height(f64::NAN)), due);
     }
     // a period that is not a whole number of steps is refused, named
     let memory = LoopMemory {

@@ -469,7 +469,7 @@ fn fly(shared: &Shared, mission: &Mission, first: Engagement, dt: f64) -> Result
             let x = State::from(e.x);
             let knot_time = problem.dt * next_replan as f64;
             if t >= knot_time {
-                if onboard.replan_due(knot_time) {
+                if onboard.replan_due(knot_time, &x) {
                     let report = onboard.replan(knot_time, &x, &e.wind, &mut env);
                     shared.log(Event::Replan {
                         t: shared.now(),

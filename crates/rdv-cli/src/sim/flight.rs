@@ -407,7 +407,7 @@ impl<'a, 'm> Run<'a, 'm> {
     /// One control step: replan if due, monitor, command.
     fn control(&mut self, t: f64, est: &Estimate, env: &mut Env<'_>) -> rdv_core::rk4::Input {
         let x = State::from(est.x);
-        if self.onboard.replan_due(t) {
+        if self.onboard.replan_due(t, &x) {
             let report = self.onboard.replan(t, &x, &est.wind, env);
             let (plan, predicted) = if report.used {
                 let pr = self.onboard.prediction();

@@ -207,11 +207,18 @@ impl<'m> OnboardLoop<'m> {
         Command { u, mode: self.mode }
     }
 
-    /// Whether a replan is due at time `t` \[s\]: tracking, replanning on,
-    /// `t` at a whole replan period into the plan in force, and the plan
-    /// not at its end.
-    pub fn replan_due(&self, t: f64) -> bool {
+    /// Whether a replan is due at time `t` \[s\] for the estimated error
+    /// state `x`: tracking, replanning on, the UAV not below the commit
+    /// height, `t` at a whole replan period into the plan in force, and the
+    /// plan not at its end.
+    pub fn replan_due(&self, t: f64, x: &State) -> bool {
         if self.settings.replanning == Replanning::Off || self.mode != Mode::Tracking {
+            return false;
+        }
+        // a committed landing flies the plan in force to touchdown: a replan
+        // there starts from the measured sink and keeps it (solver.md §8)
+        let height = -x.get(state::EZ).copied().unwrap_or(f64::NAN);
+        if height < self.settings.commit_height {
             return false;
         }
         let p = &self.problem;

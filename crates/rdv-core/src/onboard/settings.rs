@@ -107,7 +107,10 @@ pub struct LoopSettings {
     /// Height \[m\] below which a predicted miss aborts the landing.
     pub decision_height: f64,
     /// Height \[m\] below which the landing is committed: no abort (a
-    /// climb-out from lower would touch the ground anyway).
+    /// climb-out from lower touches the ground anyway) and no replan, the
+    /// plan in force flown to touchdown by the tracking (a replan starts
+    /// from the measured state, so in the last seconds it keeps a gust's
+    /// sink where the tracking would correct it; docs/campaign.md).
     pub commit_height: f64,
     /// Consecutive failed replans that abort the landing.
     pub max_failed_replans: usize,
@@ -131,7 +134,7 @@ impl Default for LoopSettings {
             replan_period: 1.0,
             deadline: f64::INFINITY,
             decision_height: 5.0,
-            commit_height: 0.5,
+            commit_height: 2.0,
             max_failed_replans: 3,
             max_relative_decrement: 10.0,
             touchdown: Touchdown::default(),
