@@ -244,7 +244,7 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
 
 /// An episode whose first plan is not flown is a safe abort, and its row
 /// reports that solve's status and the iterations it took, not 0: light
-/// episode 53 (seed 1), whose first plan stalls (docs/campaign.md).
+/// episode 53 (seed 1), whose first plan stalls (docs/campaign-history.md).
 #[test]
 fn a_first_plan_not_flown_reports_its_status_and_iterations() {
     use rdv_cli::campaign::dispersions::Dispersions;

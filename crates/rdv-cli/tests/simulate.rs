@@ -131,7 +131,7 @@ fn straight_in_light_turbulence_lands_on_seeds_1_to_20() {
 /// light dispersions): the loop's first solve, with its own weights, ends
 /// `stalled` with a Newton decrement far inside `max_relative_decrement`
 /// of its merit, so the loop engages and flies it without disturbances to
-/// a touchdown instead of refusing to start (docs/campaign.md).
+/// a touchdown instead of refusing to start (docs/campaign-history.md).
 #[test]
 fn a_first_plan_that_stalls_near_its_optimum_is_flown() {
     let (f, _) = builtin("straight");

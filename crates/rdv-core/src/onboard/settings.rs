@@ -88,7 +88,7 @@ impl Default for GoAround {
 
 /// Newton steps of a real-time replan by default: one step from a plan
 /// the turbulence has pushed away leaves it too far from its optimum too
-/// often (docs/campaign.md, "Replan steps").
+/// often (docs/campaign-history.md, "Replan steps").
 pub const REAL_TIME_STEPS: usize = 3;
 
 /// The onboard loop's settings.

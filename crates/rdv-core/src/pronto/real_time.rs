@@ -80,7 +80,7 @@ pub fn solve_real_time(
             // knots), or a state bound only after the touchdown: the last
             // stage's eps (the second stage's there cost landings, and
             // after the touchdown it holds the plan off the deck;
-            // docs/campaign.md)
+            // docs/campaign-history.md, docs/campaign.md)
             sp.eps = settings.eps_final;
         }
     }
