@@ -217,8 +217,7 @@ impl<'m> OnboardLoop<'m> {
         }
         // a committed landing flies the plan in force to touchdown: a replan
         // there starts from the measured sink and keeps it (solver.md §8)
-        let height = -x.get(state::EZ).copied().unwrap_or(f64::NAN);
-        if height < self.settings.commit_height {
+        if height(x) < self.settings.commit_height {
             return false;
         }
         let p = &self.problem;
@@ -347,7 +346,7 @@ impl<'m> OnboardLoop<'m> {
             return self.mode;
         }
         let failures = self.stats.consecutive_failures;
-        let height = -x.get(state::EZ).copied().unwrap_or(f64::NAN);
+        let height = height(x);
         let reason = if height < self.settings.commit_height {
             None
         } else if failures >= self.settings.max_failed_replans {
@@ -378,6 +377,12 @@ impl<'m> OnboardLoop<'m> {
             };
         }
     }
+}
+
+/// The UAV's height \[m\] above the UGV in the error state `x`, `-e_z`
+/// (NaN if `x` has no such component: never below a height).
+fn height(x: &State) -> f64 {
+    -x.get(state::EZ).copied().unwrap_or(f64::NAN)
 }
 
 /// Whether a solve's trajectory may be flown: converged, or a budget's

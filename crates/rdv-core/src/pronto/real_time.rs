@@ -1,10 +1,10 @@
 //! Real-time iterations (solver.md §8): a replan that takes a fixed number
 //! of Newton steps from the stored plan, at the last barrier stage (at the
 //! second if the plan's projection violates a state bound before its
-//! touchdown), so that its
-//! time is bounded and nearly constant. No repair window and no
-//! feasibility phase: the relaxed barrier keeps an infeasible projection's
-//! merit finite, and each step moves it back towards the constraints.
+//! touchdown), so that its time is bounded and nearly constant. No repair
+//! window and no feasibility phase: the relaxed barrier keeps an
+//! infeasible projection's merit finite, and each step moves it back
+//! towards the constraints.
 
 use super::continuation::{next_stage, Iterated, SecondOrderPolicy, Stage};
 use super::merit::Which;
@@ -102,8 +102,9 @@ impl Pronto<'_, '_, '_> {
     fn state_margin_to_touchdown(&self) -> f64 {
         let flown = self.knots.get(..=self.n).unwrap_or(&[]);
         let last = crate::solution::touchdown_knot(self.p, flown).unwrap_or(self.n);
-        let knots = self.knots.iter().take(last.min(self.n) + 1);
-        knots
+        flown
+            .iter()
+            .take(last + 1)
             .flat_map(|kn| {
                 let margins = kn.barrier.current.margins.iter();
                 margins
