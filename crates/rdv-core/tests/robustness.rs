@@ -33,15 +33,60 @@ fn solve_on_a_budget(p: &Problem, knots: &mut [Knot], warm: bool) -> Result<(), 
         ..Settings::default()
     };
     let out = solve(p, &settings, &mut ws, &mut Silent);
-    match out.status {
-        Status::NumericalFailure { .. } | Status::InvalidSetup(_) => {}
-        _ => {
-            let gap = dynamics_gap(p, ws.knots());
-            prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
-            prop_assert!(out.cost.is_finite());
-        }
+    if out.status.has_trajectory() {
+        let gap = dynamics_gap(p, ws.knots());
+        prop_assert!(gap < 1e-9, "gap {gap:e} with status {:?}", out.status);
+        prop_assert!(out.cost.is_finite());
     }
     Ok(())
+}
+
+/// The straight scenario in a wind of `wind_speed` \[m/s\] from the
+/// direction `wind_dir` \[rad\] (north-east-down), starting `height` \[m\]
+/// up, on a grid of `dt` \[s\].
+fn straight_in(wind_speed: f64, wind_dir: f64, height: f64, k_aggr: f64, dt: f64) -> Problem {
+    let mut sc = Scenario::straight();
+    sc.wind = Wind {
+        north: wind_speed * wind_dir.cos(),
+        east: wind_speed * wind_dir.sin(),
+        down: 0.0,
+    };
+    sc.uav0.position[2] = -height;
+    sc.dt = dt;
+    Problem::new(&sc, k_aggr).unwrap()
+}
+
+/// A case the property below found in CI (2026-12-24): the 25-iteration
+/// budget ends the feasibility phase on its 10 s window, and the initial
+/// inputs rolled out open-loop beyond it left the finite numbers 54 s into
+/// the 172 s horizon, yet the status was `iteration_limit` (a promise of a
+/// trajectory). The horizon beyond the window is now projected when the
+/// roll-out diverges, and a trajectory that is not finite is a numerical
+/// failure.
+#[test]
+fn a_feasibility_phase_cut_short_by_the_budget_leaves_a_trajectory() {
+    let p = straight_in(
+        7.856745110765626,
+        0.39017294866500773,
+        99.52346599523536,
+        0.4104985648667336,
+        0.06418725181776268,
+    );
+    let mut knots = vec![Knot::default(); p.knots()];
+    let mut log = vec![IterationRecord::default(); 64];
+    let mut ws = Workspace::new(&mut knots, &mut log);
+    let settings = Settings {
+        max_iterations: 25,
+        ..Settings::default()
+    };
+    let out = solve(&p, &settings, &mut ws, &mut Silent);
+    assert_eq!(out.status, Status::IterationLimit);
+    assert_eq!(
+        out.feasibility_iterations, 25,
+        "the budget ends the feasibility phase"
+    );
+    assert_eq!(dynamics_gap(&p, ws.knots()), 0.0);
+    assert!(out.cost.is_finite());
 }
 
 proptest! {
@@ -55,11 +100,7 @@ proptest! {
         k_aggr in 0.0f64..=1.0,
         dt in 0.05f64..0.2,
     ) {
-        let mut sc = Scenario::straight();
-        sc.wind = Wind { north: wind_speed * wind_dir.cos(), east: wind_speed * wind_dir.sin(), down: 0.0 };
-        sc.uav0.position[2] = -height;
-        sc.dt = dt;
-        let p = Problem::new(&sc, k_aggr).unwrap();
+        let p = straight_in(wind_speed, wind_dir, height, k_aggr, dt);
         let mut knots = vec![Knot::default(); p.knots()];
         solve_on_a_budget(&p, &mut knots, false)?;
     }

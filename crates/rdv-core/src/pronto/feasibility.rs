@@ -9,7 +9,7 @@ use super::merit::Value;
 use super::merit::Which;
 use super::record::SolverPhase;
 use super::status::Status;
-use super::Pronto;
+use super::{finite, Pronto};
 use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::initial::initial_inputs;
 use crate::model::{NU, NX};
@@ -61,12 +61,37 @@ impl Pronto<'_, '_, '_> {
         if result.is_ok() {
             self.shift_bounds(window);
         }
-        // beyond the window, continue as the initial trajectory does (also
-        // when a budget ended the phase: the result must be a trajectory)
-        let u0 = initial_inputs(&p.model, &p.uav0);
-        self.roll_from(window, &u0);
+        // also when a budget ended the phase: the result must be a trajectory
+        self.continue_beyond(window);
         next_stage(sp, s, s.eps_final);
         result
+    }
+
+    /// The horizon beyond a feasibility window: the initial inputs of
+    /// model.md §8 rolled out from the window's end, as a cold start's
+    /// trajectory flies. An open-loop roll-out over a long horizon can leave
+    /// the finite numbers (a 172 s straight horizon in an 8 m/s wind did,
+    /// 54 s in, after a budget cut the phase short); the desired curve is
+    /// then projected from the window's end instead, with the regulator
+    /// gains the knots hold there (the projected cold start's, solver.md
+    /// §1). On turn90 that projection is the worse start (566 iterations
+    /// against 292), which is why it is the fallback.
+    fn continue_beyond(&mut self, window: usize) {
+        let u0 = initial_inputs(&self.p.model, &self.p.uav0);
+        self.roll_from(window, &u0);
+        let n = self.n;
+        let rolled = self.knots.iter().take(n + 1).all(|kn| finite(&kn.plan.x));
+        if !rolled
+            && self.project_curve(|k, kn| {
+                if k < window {
+                    (kn.plan.x, kn.plan.u)
+                } else {
+                    (kn.desired.x, kn.desired.u)
+                }
+            })
+        {
+            self.accept();
+        }
     }
 
     /// Feasibility phase on the first `window` steps: one continuation with

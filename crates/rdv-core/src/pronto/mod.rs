@@ -279,10 +279,17 @@ impl Pronto<'_, '_, '_> {
             Ok(value) => value,
             Err(status) => {
                 out.status = status;
-                match self.last_value {
+                let value = match self.last_value {
                     Some(value) => value,
                     None => self.evaluate(sp, Which::Current),
+                };
+                // a budget or a stall promises the best trajectory so far:
+                // one that left the finite numbers is a numerical failure
+                if let Some(knot) = self.first_non_finite().filter(|_| status.has_trajectory()) {
+                    let site = FailureSite::Result;
+                    out.status = Status::NumericalFailure { site, knot };
                 }
+                value
             }
         };
         out.iterations = self.iteration;
@@ -299,6 +306,14 @@ impl Pronto<'_, '_, '_> {
 }
 
 impl Pronto<'_, '_, '_> {
+    /// The first knot whose state or input is not finite, if any.
+    fn first_non_finite(&self) -> Option<usize> {
+        self.knots
+            .iter()
+            .take(self.n + 1)
+            .position(|kn| !(finite(&kn.plan.x) && finite(&kn.plan.u)))
+    }
+
     /// The value a converged continuation returned, if its trajectory is
     /// what `converged` promises: every number finite and no constraint
     /// violated beyond its forced shift (a continuation whose refinements

@@ -59,6 +59,16 @@ impl Status {
             Status::NumericalFailure { .. } => "numerical_failure",
         }
     }
+
+    /// Whether the workspace then holds a trajectory of the discretised
+    /// dynamics from the initial state, every number finite: true of every
+    /// status but [`Status::InvalidSetup`] and [`Status::NumericalFailure`].
+    pub fn has_trajectory(&self) -> bool {
+        !matches!(
+            self,
+            Status::InvalidSetup(_) | Status::NumericalFailure { .. }
+        )
+    }
 }
 
 /// Where a solve spent its time \[s\] (measured with the caller's clock; zero without one).

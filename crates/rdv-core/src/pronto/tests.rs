@@ -352,3 +352,36 @@ fn a_failed_projection_falls_back_to_the_straight_flight() {
         }
     }
 }
+
+/// A budget or a stall that ends on a trajectory that left the finite
+/// numbers is reported as the numerical failure it is, at the first such
+/// knot: those statuses promise a trajectory. On a finite one they stand.
+#[test]
+fn a_budget_ending_on_a_non_finite_trajectory_is_a_numerical_failure() {
+    let p = Problem::new(&Scenario::straight(), 0.5).unwrap();
+    let settings = Settings::default();
+    for (spoil, end) in [
+        (Some(7), Status::IterationLimit),
+        (Some(0), Status::Stalled),
+        (None, Status::TimeLimit),
+    ] {
+        let mut knots = vec![Knot::default(); p.knots()];
+        let (mut ws, mut env) = (Workspace::new(&mut knots, &mut []), Silent);
+        check_setup(&p, &settings, &mut ws).unwrap();
+        let mut solver = Pronto::new(&p, &settings, &mut ws, &mut env, None);
+        solver.set_desired();
+        solver.cold_start();
+        if let Some(k) = spoil {
+            solver.knots[k].plan.u[1] = f64::NAN;
+        }
+        let (out, _) = solver.finish(unsolved(&settings), &first_stage(&settings), Err(end));
+        let expected = match spoil {
+            Some(knot) => Status::NumericalFailure {
+                site: FailureSite::Result,
+                knot,
+            },
+            None => end,
+        };
+        assert_eq!(out.status, expected, "{end:?}");
+    }
+}
