@@ -243,24 +243,48 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
 }
 
 /// An episode whose first plan is not flown is a safe abort, and its row
-/// reports that solve's status and the iterations it took, not 0: light
-/// episode 53 (seed 1), whose first plan stalls (docs/campaign-history.md).
+/// reports that solve's status and the iterations it took, not 0: turn90
+/// light episode 1 (seed 1), whose first plan stalls (259 iterations on
+/// 2026-12-24; light episode 53 did until the feasibility phase stopped
+/// making input constraints elastic, docs/campaign.md).
 #[test]
 fn a_first_plan_not_flown_reports_its_status_and_iterations() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let (base, text) = light_campaign();
-    let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
-    let (row, sim) = fly(&base, &d, 1, 53).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (base, _) =
+        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/turn90.toml")).unwrap();
+    let text = std::fs::read_to_string(root.join("scenarios/campaigns/turn90_light.toml")).unwrap();
+    let d = Dispersions::parse(&text, "turn90_light.toml").unwrap();
+    let (row, sim) = fly(&base, &d, 1, 1).unwrap();
     assert_eq!(row.outcome, Outcome::Aborted);
     assert_eq!(
         row.reason,
         "the first plan did not converge (stalled): not engaged"
     );
     assert_eq!(row.first_plan.0, "stalled");
-    // 158 iterations on 2026-12-24; rows before then said 0
+    // rows before 2026-12-24 said 0
     assert!(row.first_plan.1 >= 100, "{:?}", row.first_plan);
     assert!(sim.is_none());
+}
+
+/// Light episodes 53 and 964 (seed 1) start above the airspeed limit. The
+/// feasibility phase once let the least violation lean on inputs beyond
+/// their limits (in 964 the roll rate at the start, 0.66 rad/s over), and
+/// the state bounds moved to it could not be met with lawful inputs: the
+/// first plans ended `stalled` and `infeasible`, and the episodes aborted
+/// before engaging. Their first plans now converge and the episodes fly.
+#[test]
+fn first_plans_that_start_above_the_airspeed_limit_converge() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::fly;
+    let (base, text) = light_campaign();
+    let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
+    for episode in [53, 964] {
+        let (row, sim) = fly(&base, &d, 1, episode).unwrap();
+        assert_eq!(row.first_plan.0, "converged", "{episode}: {}", row.reason);
+        assert!(sim.is_some(), "{episode}: {}", row.reason);
+    }
 }
 
 /// Light episode 13 (seed 1) meets a gust in its last two seconds that

@@ -596,18 +596,21 @@ fn sweep_writes_its_csv_into_the_log_directory_it_creates() {
 /// feasible. Before, it reported a landing with `e_v = -9e153 m/s` and a
 /// dynamics gap of 0.
 ///
-/// It starts from the straight flight of model.md §8: the knots then hold
-/// no regulator gains, so beyond the feasibility window both the open-loop
+/// It starts from the straight flight of model.md §8, with a budget of 100
+/// iterations that ends the feasibility phase: the knots then hold no
+/// regulator gains, so beyond the phase's window both the open-loop
 /// roll-out and the projection of the desired curve leave the finite
-/// numbers, 70 s in. From the default projected start the same solve ends
-/// `stalled`, finite, with its violations reported.
+/// numbers (100 s in, 2026-12-24). From the default projected start, or
+/// with the default budget, the same solve ends `stalled` with a finite
+/// trajectory and its violations reported.
 #[test]
 fn a_diverged_solve_reports_nothing_computed_from_its_states() {
     let dir = tempfile::tempdir().unwrap();
     let text = straight_with("north_m_s = -4.33", "north_m_s = 7.7782")
         .replacen("east_m_s = 2.5", "east_m_s = 7.7782", 1)
-        .replacen("initial = \"projected\"", "initial = \"straight\"", 1);
-    assert!(text.contains("initial = \"straight\""));
+        .replacen("initial = \"projected\"", "initial = \"straight\"", 1)
+        .replacen("max_iterations = 3000", "max_iterations = 100", 1);
+    assert!(text.contains("initial = \"straight\"") && text.contains("max_iterations = 100"));
     let (file, log) = (dir.path().join("tail.toml"), dir.path().join("tail.mcap"));
     std::fs::write(&file, text).unwrap();
     // solved anyway: the pre-check rejects it (tests/precheck.rs)

@@ -49,8 +49,10 @@ fn check_case(sc: &Scenario, k_aggr: f64, forced: bool) -> Solved {
 /// Each paper case with its iteration count today, and 10 % more (one
 /// iteration at least), as an upper bound: a regression guard on the
 /// solver's path (issue 27), not a timing. The counts were measured with
-/// the default settings on 2026-12-18 (`rdv solve --scenario
-/// scenarios/NAME.toml --kaggr K`).
+/// the default settings (`rdv solve --scenario scenarios/NAME.toml
+/// --kaggr K`), straight's on 2026-12-18, turn90's on 2026-12-24 (after
+/// the feasibility phase stopped making input constraints elastic; they
+/// were 337, 356, 293, 327, 307).
 macro_rules! case {
     ($name:ident, $sc:ident, $i:expr, $forced:expr, $today:ident) => {
         #[test]
@@ -76,7 +78,7 @@ case!(turn90_k1, turn90, 4, true, TURN90);
 /// The cases' `k_aggr`, and their iterations today.
 const KS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 const STRAIGHT: [usize; 5] = [8, 8, 7, 16, 18];
-const TURN90: [usize; 5] = [337, 356, 293, 327, 307];
+const TURN90: [usize; 5] = [342, 344, 309, 341, 255];
 
 #[test]
 fn newton_decrement_converges_quadratically() {

@@ -127,16 +127,26 @@ impl Pronto<'_, '_, '_> {
         r
     }
 
-    /// Marks the violated constraints as elastic (feasibility phase); marks
-    /// stay for the rest of the phase so the barrier does not flip. Reads
-    /// the margins the last [`evaluate`](Pronto::evaluate) of the current
-    /// trajectory kept (a constraint that does not apply is kept as
-    /// not applicable, never violated).
+    /// Marks the violated state constraints as elastic (feasibility
+    /// phase); marks stay for the rest of the phase so the barrier does not
+    /// flip. Reads the margins the last [`evaluate`](Pronto::evaluate) of
+    /// the current trajectory kept (a constraint that does not apply is kept
+    /// as not applicable, never violated).
+    ///
+    /// A constraint on the inputs is never elastic: it can always be met,
+    /// and an elastic one lets the least violation found lean on an input
+    /// beyond its limit, so that the state bounds then moved to that
+    /// violation cannot be met with lawful inputs. In the straight light
+    /// campaign's episode 964 the phase ended with the roll rate 0.66 rad/s
+    /// over its limit at the start and the docking alignment moved by what
+    /// that roll rate bought; the first plan ended `infeasible` (92
+    /// iterations) and converges now (110).
     pub(super) fn mark_violations(&mut self) {
         for kn in self.knots.iter_mut().take(self.n + 1) {
             let b = &mut kn.barrier;
-            for (j, z) in b.current.margins.iter().enumerate() {
-                if *z < 0.0 {
+            let constraints = b.current.margins.iter().zip(CONSTRAINTS.iter());
+            for (j, (z, info)) in constraints.enumerate() {
+                if *z < 0.0 && !info.involves_input {
                     b.rel.mask |= 1 << j;
                 }
             }

@@ -175,8 +175,9 @@ fn revalue_from_the_kept_margins_is_the_evaluation() {
         };
         let kept = solver.revalue(&next);
         let full = solver.evaluate(&next, Which::Current);
+        // (the smallest margin and the worst violation stay an input
+        // constraint's, which is never elastic)
         assert_ne!(kept.merit, before.merit);
-        assert_ne!(kept.smallest_margin, before.smallest_margin);
         for (a, b) in [
             (kept.cost, full.cost),
             (kept.barrier, full.barrier),
