@@ -243,19 +243,22 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
 }
 
 /// An episode whose first plan is not flown is a safe abort, and its row
-/// reports that solve's status and the iterations it took, not 0: turn90
-/// light episode 1 (seed 1), whose first plan stalls (259 iterations on
-/// 2026-12-24; light episode 53 did until the feasibility phase stopped
-/// making input constraints elastic, docs/campaign.md).
+/// reports that solve's status and the iterations it took, not 0. Light
+/// episode 1 (seed 1) with a tolerance below what round-off lets the
+/// decrement reach (1e-30) stalls at its last stage; with
+/// `max_relative_decrement` at 1e-30 too, that stall is not near enough
+/// its optimum to be flown. (Real episodes did this until 2026-12-24:
+/// light 53, then turn90 light 1; both converge now.)
 #[test]
 fn a_first_plan_not_flown_reports_its_status_and_iterations() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (base, _) =
-        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/turn90.toml")).unwrap();
-    let text = std::fs::read_to_string(root.join("scenarios/campaigns/turn90_light.toml")).unwrap();
-    let d = Dispersions::parse(&text, "turn90_light.toml").unwrap();
+    let (mut base, text) = light_campaign();
+    base.solver.tolerance = 1e-30;
+    let mut onboard = base.onboard.clone().unwrap_or_default();
+    onboard.max_relative_decrement = 1e-30;
+    base.onboard = Some(onboard);
+    let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let (row, sim) = fly(&base, &d, 1, 1).unwrap();
     assert_eq!(row.outcome, Outcome::Aborted);
     assert_eq!(
@@ -264,7 +267,7 @@ fn a_first_plan_not_flown_reports_its_status_and_iterations() {
     );
     assert_eq!(row.first_plan.0, "stalled");
     // rows before 2026-12-24 said 0
-    assert!(row.first_plan.1 >= 100, "{:?}", row.first_plan);
+    assert!(row.first_plan.1 >= 5, "{:?}", row.first_plan);
     assert!(sim.is_none());
 }
 

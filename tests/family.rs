@@ -96,10 +96,12 @@ fn a_curved_road_converges_from_the_projected_desired_curve() {
     // the projection of the desired curve follows the road; the straight
     // flight of model.md §8 leaves the UAV far off it after the first arc,
     // and the continuation spends its budget pulling it back
-    // (docs/envelope.md: 36 against 187 iterations)
-    let (status, iterations) = case_53(InitialTrajectory::Projected);
-    assert_eq!(status, Status::Converged, "{iterations} iterations");
-    assert!(iterations <= 50, "{iterations} iterations");
-    let (status, iterations) = case_53(InitialTrajectory::Straight);
-    assert_ne!(status, Status::Converged, "{iterations} iterations");
+    // (docs/envelope.md: 36 against 187 iterations on 2026-12-18; since
+    // the docking constraint is scaled by its bound, 2026-12-24, the
+    // straight start converges within the budget too, in 52)
+    let (status, projected) = case_53(InitialTrajectory::Projected);
+    assert_eq!(status, Status::Converged, "{projected} iterations");
+    assert!(projected <= 50, "{projected} iterations");
+    let (_, straight) = case_53(InitialTrajectory::Straight);
+    assert!(straight > projected, "{straight} against {projected}");
 }

@@ -77,7 +77,7 @@ fn progress_names_phase_and_stage_of_the_planned_stages() {
     assert!(turn.contains("\nfeasibility  stage 1 of "), "{turn}");
     // a violation is named with its share of the range
     assert!(
-        turn.contains("  constraints violated (worst by 40.03 % of its range)\n"),
+        turn.contains("  constraints violated (worst by 121.73 % of its range)\n"),
         "{turn}"
     );
 }

@@ -128,14 +128,19 @@ fn straight_in_light_turbulence_lands_on_seeds_1_to_20() {
 }
 
 /// The start of campaign episode 1 (`rdv campaign --seed 1`, straight,
-/// light dispersions): the loop's first solve, with its own weights, ends
-/// `stalled` with a Newton decrement far inside `max_relative_decrement`
-/// of its merit, so the loop engages and flies it without disturbances to
-/// a touchdown instead of refusing to start (docs/campaign-history.md).
+/// light dispersions), with a tolerance below what round-off lets the
+/// decrement reach (1e-30): the loop's first solve, with its own weights,
+/// ends `stalled` at its last stage with a Newton decrement far inside
+/// `max_relative_decrement` of its merit, so the loop engages and flies it
+/// without disturbances to a touchdown instead of refusing to start
+/// (docs/campaign-history.md). Until 2026-12-24 that start stalled at the
+/// default tolerance; it converges since the docking constraint is scaled
+/// by its bound.
 #[test]
 fn a_first_plan_that_stalls_near_its_optimum_is_flown() {
     let (f, _) = builtin("straight");
     let mut f = calm(f);
+    f.solver.tolerance = 1e-30;
     let a = &mut f.uav_initial;
     (a.north_m, a.east_m, a.down_m) = (-8.228312, 5.431471, -49.65812);
     (a.ground_speed_m_s, a.course_deg) = (18.922966, 46.736262);

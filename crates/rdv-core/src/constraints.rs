@@ -170,7 +170,11 @@ pub fn scaled<S: Scalar>(model: &Model, lim: &Limits, x: &[S; NX], u: &[S; NU]) 
     let a2 = lim.ugv_accel_max * lim.ugv_accel_max;
     let friction = (u[input::ACCEL].sq() + q.ugv_lateral_accel.sq()) / a2 - 1.0;
     let ground = x[state::EZ] / lim.ground_scale;
-    let docking = (x[state::ECHI] / lim.dock_course).sq() - (q.docking_ratio + 1.0).sq();
+    // (e_chi / ebar_chi)^2 <= (1 + r)^2 divided through by (1 + r)^2, as
+    // the friction circle is by a_max^2: a violation of one ebar_chi (1 + r)
+    // then scales as 1, not as (1 + r)^2 (about 15 at 50 m up), which made
+    // a real-time replan's barrier stiff enough to weave (docs/campaign.md)
+    let docking = (x[state::ECHI] / ((q.docking_ratio + 1.0) * lim.dock_course)).sq() - 1.0;
     [
         va0, va1, n0, n1, g0, g1, t0, t1, p0, p1, r0, r1, l0, l1, friction, ground, docking,
     ]

@@ -51,8 +51,9 @@ fn check_case(sc: &Scenario, k_aggr: f64, forced: bool) -> Solved {
 /// solver's path (issue 27), not a timing. The counts were measured with
 /// the default settings (`rdv solve --scenario scenarios/NAME.toml
 /// --kaggr K`), straight's on 2026-12-18, turn90's on 2026-12-24 (after
-/// the feasibility phase stopped making input constraints elastic; they
-/// were 337, 356, 293, 327, 307).
+/// the feasibility phase stopped making input constraints elastic and the
+/// docking constraint was scaled by its bound; they were 337, 356, 293,
+/// 327, 307).
 macro_rules! case {
     ($name:ident, $sc:ident, $i:expr, $forced:expr, $today:ident) => {
         #[test]
@@ -78,7 +79,7 @@ case!(turn90_k1, turn90, 4, true, TURN90);
 /// The cases' `k_aggr`, and their iterations today.
 const KS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 const STRAIGHT: [usize; 5] = [8, 8, 7, 16, 18];
-const TURN90: [usize; 5] = [342, 344, 309, 341, 255];
+const TURN90: [usize; 5] = [315, 321, 249, 304, 289];
 
 #[test]
 fn newton_decrement_converges_quadratically() {
