@@ -9,7 +9,7 @@ use super::merit::Value;
 use super::merit::Which;
 use super::record::SolverPhase;
 use super::status::Status;
-use super::{finite, Pronto};
+use super::Pronto;
 use crate::constraints::{scaled, CONSTRAINTS, NC};
 use crate::initial::initial_inputs;
 use crate::model::{NU, NX};
@@ -70,18 +70,14 @@ impl Pronto<'_, '_, '_> {
     /// The horizon beyond a feasibility window: the initial inputs of
     /// model.md §8 rolled out from the window's end, as a cold start's
     /// trajectory flies. An open-loop roll-out over a long horizon can leave
-    /// the finite numbers (a 172 s straight horizon in an 8 m/s wind did,
-    /// 54 s in, after a budget cut the phase short); the desired curve is
-    /// then projected from the window's end instead, with the regulator
-    /// gains the knots hold there (the projected cold start's, solver.md
-    /// §1). On turn90 that projection is the worse start (566 iterations
-    /// against 292), which is why it is the fallback.
+    /// the finite numbers; the desired curve is then projected from the
+    /// window's end instead, with the regulator gains the knots hold there
+    /// (the projected cold start's, solver.md §1). The projection is the
+    /// fallback because it is the worse start on turn90 (solver.md §4, §10).
     fn continue_beyond(&mut self, window: usize) {
         let u0 = initial_inputs(&self.p.model, &self.p.uav0);
         self.roll_from(window, &u0);
-        let n = self.n;
-        let rolled = self.knots.iter().take(n + 1).all(|kn| finite(&kn.plan.x));
-        if !rolled
+        if self.first_non_finite().is_some()
             && self.project_curve(|k, kn| {
                 if k < window {
                     (kn.plan.x, kn.plan.u)
@@ -136,11 +132,7 @@ impl Pronto<'_, '_, '_> {
     /// A constraint on the inputs is never elastic: it can always be met,
     /// and an elastic one lets the least violation found lean on an input
     /// beyond its limit, so that the state bounds then moved to that
-    /// violation cannot be met with lawful inputs. In the straight light
-    /// campaign's episode 964 the phase ended with the roll rate 0.66 rad/s
-    /// over its limit at the start and the docking alignment moved by what
-    /// that roll rate bought; the first plan ended `infeasible` (92
-    /// iterations) and converges now (110).
+    /// violation cannot be met with lawful inputs (solver.md §4).
     pub(super) fn mark_violations(&mut self) {
         for kn in self.knots.iter_mut().take(self.n + 1) {
             let b = &mut kn.barrier;
