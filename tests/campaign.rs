@@ -217,10 +217,36 @@ fn light_campaign() -> (rdv_cli::scenario_file::ScenarioFile, String) {
     (base, text)
 }
 
-/// Episodes 5 and 19 of the reference light campaign (seed 1) abort after
+/// Episodes 2, 127 and 186 of the reference moderate campaign (seed 1)
+/// aborted after three failed replans 9 to 12 s into the flight: each
+/// replan kept the gains the first plan's linearisation gave, and about the
+/// replanned landing they no longer stabilised the projection of the start,
+/// which left the finite numbers 70 to 110 s ahead. Each replan now
+/// computes its own; they fly every replan (docs/campaign.md, "Replans
+/// compute their own gains").
+#[test]
+fn moderate_episodes_that_failed_three_replans_fly_every_replan() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (base, _) =
+        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
+    let file = root.join("scenarios/campaigns/straight_moderate.toml");
+    let text = std::fs::read_to_string(file).unwrap();
+    let d = Dispersions::parse(&text, "straight_moderate.toml").unwrap();
+    for episode in [2, 127, 186] {
+        let (row, _) = fly(&base, &d, 1, episode).unwrap();
+        assert_eq!(row.replans[1], 0, "{episode}: failed replans");
+        assert_ne!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
+        assert!(row.replans[0] > 100, "{episode}: {:?}", row.replans);
+    }
+}
+
+/// Episodes 1 and 85 of the reference light campaign (seed 1) abort after
 /// three failed replans with one real-time Newton step per replan, and
-/// land with the default of three (docs/campaign.md, "No replans below
-/// the commit height").
+/// land with the default of three (docs/campaign.md, "Replans compute
+/// their own gains"; until then it was episodes 5 and 19, which land with
+/// one step now).
 #[test]
 fn the_default_replan_steps_land_episodes_one_step_aborted() {
     use rdv_cli::campaign::dispersions::Dispersions;
@@ -233,7 +259,7 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
     );
     let default = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let one = Dispersions::parse(&one_step, "one step").unwrap();
-    for episode in [5, 19] {
+    for episode in [1, 85] {
         let (row, _) = fly(&base, &one, 1, episode).unwrap();
         assert_eq!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
         assert_eq!(row.reason, "3 replans in a row failed");
@@ -292,10 +318,12 @@ fn first_plans_that_start_above_the_airspeed_limit_converge() {
 
 /// Light episode 13 (seed 1) meets a gust in its last two seconds that
 /// puts the UAV below the plan, and a replan below 2 m takes that sink as
-/// its start. Committed at 0.5 m (the default until 2026-12-24) it touches
-/// down sinking too fast; committed at the default 2 m, the tracking flies
-/// the plan in force to touchdown and it lands (docs/campaign.md, "No
-/// replans below the commit height").
+/// its start. Committed at 0.5 m (the default until 2026-12-24) it misses:
+/// it touched down sinking too fast until replans computed their own
+/// gains, and since then its plan predicts a miss below 2 m, and the
+/// go-around from there touches the ground. Committed at the default 2 m,
+/// the tracking flies the plan in force to touchdown and it lands
+/// (docs/campaign.md, "No replans below the commit height").
 #[test]
 fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
     use rdv_cli::campaign::dispersions::Dispersions;
@@ -309,7 +337,7 @@ fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
     low.onboard = Some(onboard);
     let (row, _) = fly(&low, &d, 1, 13).unwrap();
     assert_eq!(row.outcome, Outcome::Missed, "{}", row.reason);
-    assert_eq!(row.reason, "touched down outside the sink rate tolerance");
+    assert_eq!(row.reason, "touched the ground during the go-around");
     let (row, _) = fly(&base, &d, 1, 13).unwrap();
     assert_eq!(row.outcome, Outcome::Landed, "{}", row.reason);
     let sink = row.touchdown.map(|t| t[5]);

@@ -17,7 +17,9 @@ use crate::problem::Problem;
 /// Solves `problem` by `iterations` Newton steps from the trajectory in
 /// `workspace` (a shifted, possibly retrimmed plan, see
 /// [`Workspace::shift`]), projected from the new initial state with the
-/// stored regulator gains (solver.md §8): at the last barrier stage, with
+/// stored regulator gains (solver.md §8; the first step computes the
+/// regulator along that start, and the new plan stores it): at the last
+/// barrier stage, with
 /// `delta` inside the projection's smallest margin; with the second
 /// stage's `delta` if it violates input bounds alone (or state bounds only
 /// after its touchdown); at the second stage (`eps` and `delta` as the
@@ -84,8 +86,11 @@ pub fn solve_real_time(
             sp.eps = settings.eps_final;
         }
     }
-    // the stored gains projected the start; the steps keep them
-    solver.regulator = Some((solver.stage, problem.steps));
+    // the stored gains projected the start; the first step computes the
+    // regulator along it, and the plan stores those: gains kept replan
+    // after replan are a linearisation about a trajectory tens of seconds
+    // old, which need not stabilise this one (solver.md §8)
+    solver.regulator = None;
     let result = solver.steps(&sp, iterations);
     let (out, logged) = solver.finish(out, &sp, result);
     workspace.log_len = logged;

@@ -386,3 +386,55 @@ fn a_budget_ending_on_a_non_finite_trajectory_is_a_numerical_failure() {
         assert_eq!(out.status, expected, "{end:?}");
     }
 }
+
+/// A real-time replan from the plan shifted [`AHEAD`] knots, 0.3 m low,
+/// after `spoil` changed its stored gains: the replan's knots and status.
+fn real_time_replan(spoil: impl Fn(usize, &mut Gain)) -> (vec::Vec<Knot>, Status) {
+    let (p, mut knots) = plan();
+    let mut x = knots[AHEAD].plan.x;
+    x[crate::model::state::EZ] += 0.3;
+    let p2 = p.advance(AHEAD, &x).unwrap();
+    for (k, kn) in knots.iter_mut().enumerate() {
+        spoil(k, &mut kn.gain);
+    }
+    let mut ws = Workspace::new(&mut knots, &mut []);
+    ws.shift(AHEAD);
+    let out = solve_real_time(&p2, &Settings::default(), 1, &mut ws, &mut Silent);
+    (knots, out.status)
+}
+
+/// A real-time replan computes the projection's regulator along its own
+/// start and stores it with the new plan: the gains it is handed only
+/// project that start. Kept instead, a plan's gains were those of the
+/// first plan's linearisation for the whole flight, and in moderate
+/// turbulence they no longer stabilised the replanned landing: the
+/// projections left the finite numbers and three replans in a row failed
+/// (docs/campaign.md, "Replans compute their own gains").
+#[test]
+fn a_real_time_replan_stores_the_regulator_of_its_own_start() {
+    let (own, status) = real_time_replan(|_, _| {});
+    assert_eq!(status, Status::IterationLimit);
+    let (handed, status) = real_time_replan(|_, g| *g *= 0.8);
+    assert_eq!(status, Status::IterationLimit);
+    let n = own.len() - 1 - AHEAD;
+    let worst = (0..n)
+        .map(|k| (own[k].gain - handed[k].gain).amax() / own[k].gain.amax())
+        .fold(0.0, f64::max);
+    // the two starts differ by the projections' gains alone
+    assert!(worst < 0.02, "gains differ by {worst:e} relative");
+}
+
+/// Stored gains that blow the projection of the start up (a plan's gains
+/// that no longer stabilise it) give way to a regulator along the stored
+/// plan: the replan takes its step instead of failing at the start.
+#[test]
+fn a_stored_plan_whose_gains_blow_up_is_projected_with_fresh_ones() {
+    let (knots, status) = real_time_replan(|k, g| {
+        if k > 400 {
+            *g = Gain::repeat(1e300);
+        }
+    });
+    assert_eq!(status, Status::IterationLimit);
+    let steps = knots.len() - 1 - AHEAD;
+    assert!(knots[..steps].iter().all(|kn| kn.gain.amax() < 1e3));
+}

@@ -20,25 +20,26 @@ impl Pronto<'_, '_, '_> {
     /// dynamics from the new initial state into the trial arrays, with the
     /// stored regulator where the knots hold one (a shifted plan's: any
     /// finite `K` defines a valid projection, and the plan's saves a
-    /// linearisation and a regulator sweep), else one along the curve.
-    /// `false` if that fails.
+    /// linearisation and a regulator sweep), else, or where that
+    /// projection leaves the finite numbers (gains that no longer
+    /// stabilise the curve), one along the curve. `false` if that fails.
     pub(super) fn project_stored(&mut self) -> bool {
         let n = self.n;
-        let stored = self.knots.iter().take(n).all(|kn| finite(&kn.gain))
-            && self.knots.iter().take(n).any(|kn| kn.gain.amax() > 0.0);
-        let ok = if stored {
-            self.regulator = Some((0, n));
-            true
-        } else {
-            self.linearise().is_ok()
-        };
         // dx keeps the plan's states until the first search direction: a
         // repair expands the cost beyond its window about them
         for kn in self.knots.iter_mut().take(n + 1) {
             kn.step.dx = kn.plan.x;
             kn.step.du = Input::zeros();
         }
-        ok && self.project_curve(|_, kn| (kn.plan.x, kn.plan.u))
+        let stored = self.knots.iter().take(n).all(|kn| finite(&kn.gain))
+            && self.knots.iter().take(n).any(|kn| kn.gain.amax() > 0.0);
+        if stored {
+            self.regulator = Some((0, n));
+            if self.project_curve(|_, kn| (kn.plan.x, kn.plan.u)) {
+                return true;
+            }
+        }
+        self.linearise().is_ok() && self.project_curve(|_, kn| (kn.plan.x, kn.plan.u))
     }
 
     /// Where a feasible warm start resumes: at the last barrier stage, with
