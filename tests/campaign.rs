@@ -217,6 +217,42 @@ fn light_campaign() -> (rdv_cli::scenario_file::ScenarioFile, String) {
     (base, text)
 }
 
+/// The straight scenario and the reference moderate dispersions.
+fn moderate_campaign() -> (
+    rdv_cli::scenario_file::ScenarioFile,
+    rdv_cli::campaign::dispersions::Dispersions,
+) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (base, _) =
+        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
+    let file = root.join("scenarios/campaigns/straight_moderate.toml");
+    let text = std::fs::read_to_string(file).unwrap();
+    let d = rdv_cli::campaign::dispersions::Dispersions::parse(&text, "straight_moderate.toml");
+    (base, d.unwrap())
+}
+
+/// Moderate episodes 2, 14 and 18 (seed 1) miss when the loop's plans
+/// touch down at the scenario's `v_f`, 13.8 m/s (on speed, sink rate, and
+/// the ground in a go-around): near the deck the turbulence takes the
+/// airspeed under the 11.7 m/s at which the lift coefficient's bound holds
+/// the weight, and the UAV sinks. With the default margin of 1.8 m/s they
+/// land (docs/campaign.md, "An approach speed margin").
+#[test]
+fn moderate_episodes_that_missed_at_the_scenarios_final_speed_land_with_the_margin() {
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let (base, d) = moderate_campaign();
+    let mut bare = base.clone();
+    let mut onboard = bare.onboard.clone().unwrap_or_default();
+    onboard.final_speed_margin_m_s = 0.0;
+    bare.onboard = Some(onboard);
+    for episode in [2, 14, 18] {
+        let (row, _) = fly(&bare, &d, 1, episode).unwrap();
+        assert_eq!(row.outcome, Outcome::Missed, "{episode}: {}", row.reason);
+        let (row, _) = fly(&base, &d, 1, episode).unwrap();
+        assert_eq!(row.outcome, Outcome::Landed, "{episode}: {}", row.reason);
+    }
+}
+
 /// Episodes 2, 127 and 186 of the reference moderate campaign (seed 1)
 /// aborted after three failed replans 9 to 12 s into the flight: each
 /// replan kept the gains the first plan's linearisation gave, and about the
@@ -226,14 +262,8 @@ fn light_campaign() -> (rdv_cli::scenario_file::ScenarioFile, String) {
 /// compute their own gains").
 #[test]
 fn moderate_episodes_that_failed_three_replans_fly_every_replan() {
-    use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (base, _) =
-        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
-    let file = root.join("scenarios/campaigns/straight_moderate.toml");
-    let text = std::fs::read_to_string(file).unwrap();
-    let d = Dispersions::parse(&text, "straight_moderate.toml").unwrap();
+    let (base, d) = moderate_campaign();
     for episode in [2, 127, 186] {
         let (row, _) = fly(&base, &d, 1, episode).unwrap();
         assert_eq!(row.replans[1], 0, "{episode}: failed replans");
@@ -323,12 +353,17 @@ fn first_plans_that_start_above_the_airspeed_limit_converge() {
 /// gains, and since then its plan predicts a miss below 2 m, and the
 /// go-around from there touches the ground. Committed at the default 2 m,
 /// the tracking flies the plan in force to touchdown and it lands
-/// (docs/campaign.md, "No replans below the commit height").
+/// (docs/campaign.md, "No replans below the commit height"). Both with the
+/// plans at the scenario's own final speed (margin 0): the default margin
+/// lands the episode at either commit height.
 #[test]
 fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let (base, text) = light_campaign();
+    let (mut base, text) = light_campaign();
+    let mut bare = base.onboard.clone().unwrap_or_default();
+    bare.final_speed_margin_m_s = 0.0;
+    base.onboard = Some(bare);
     let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let mut low = base.clone();
     let mut onboard = low.onboard.clone().unwrap_or_default();

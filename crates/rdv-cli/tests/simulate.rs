@@ -76,6 +76,48 @@ fn without_disturbances_the_flight_lands_where_the_plan_does() {
     }
 }
 
+/// The loop's plans touch down at the scenario's `v_f` plus
+/// `[onboard] final_speed_margin_m_s` (default 1.8 m/s): the desired
+/// curve ends at that speed, and in calm air the UGV's speed at the flown
+/// touchdown rises with the margin, by the margin to within 0.2 m/s.
+#[test]
+fn the_loops_plans_touch_down_at_the_final_speed_plus_its_margin() {
+    let (f, _) = builtin("straight");
+    let mut f = calm(f);
+    let v_f = f.to_core().unwrap().0.v_f;
+    let defaults = f.onboard.clone().unwrap_or_default();
+    let mut speeds = vec![];
+    for margin in [Some(0.0), Some(1.0), None] {
+        let mut onboard = defaults.clone();
+        if let Some(m) = margin {
+            onboard.final_speed_margin_m_s = m;
+        }
+        let margin = onboard.final_speed_margin_m_s;
+        f.onboard = Some(onboard);
+        let sim = fly(&f, 0.5, SimOverrides::default());
+        let fl = &sim.flight;
+        assert_eq!(fl.problem.descent.spec.v_f, v_f + margin);
+        assert_eq!(fl.outcome, FlightOutcome::Landed, "{margin}");
+        // the touchdown's time is after t_m, the samples' from the start;
+        // the flight ends at the touchdown
+        let t = fl.touchdown.unwrap().time + fl.problem.descent.spec.t_m;
+        let s = fl.samples.iter().rfind(|s| s.t <= t).unwrap();
+        assert!(
+            t - s.t < 0.1,
+            "last sample {} s before the touchdown",
+            t - s.t
+        );
+        speeds.push((margin, s.x[rdv_core::model::state::VG]));
+    }
+    eprintln!("margin, UGV speed at touchdown [m/s]: {speeds:?}");
+    assert_eq!(speeds[2].0, rdv_cli::sim::config::FINAL_SPEED_MARGIN);
+    assert_eq!(speeds[2].0, 1.8);
+    let (m0, v0) = speeds[0];
+    for &(m, v) in &speeds[1..] {
+        assert!(((v - v0) - (m - m0)).abs() < 0.2, "{speeds:?}");
+    }
+}
+
 /// The first plan's knots, rebuilt from its logged path: the flight keeps
 /// its problem; re-solving it gives the same plan (the solver is deterministic).
 fn plan_knots(sim: &Simulation) -> Vec<rdv_core::pronto::Knot> {
@@ -369,6 +411,14 @@ fn bad_simulation_keys_are_named() {
         (
             "[onboard]\ncommit_height_m = 5.0\n",
             "onboard.commit_height_m",
+        ),
+        (
+            "[onboard]\nfinal_speed_margin_m_s = -0.5\n",
+            "onboard.final_speed_margin_m_s",
+        ),
+        (
+            "[onboard]\nfinal_speed_margin_m_s = nan\n",
+            "onboard.final_speed_margin_m_s",
         ),
         ("[touchdown]\ne_x_m = -0.5\n", "touchdown.e_x_m"),
         (

@@ -188,7 +188,9 @@ impl Default for SimulationSection {
 /// but with the relative position weighted by `position_weight` (the
 /// terminal weight ten times that) and the projection's regulator weights
 /// `q_reg`, `r_reg`, `p_reg`: the regulator is the loop's tracking
-/// feedback (docs/simulation.md).
+/// feedback (docs/simulation.md). Its plans touch down at the scenario's
+/// `v_f` plus `final_speed_margin_m_s` \[m/s\], the margin over the stall
+/// that turbulence asks of an approach (solver.md §8).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 #[allow(missing_docs)]
@@ -208,6 +210,7 @@ pub struct OnboardSection {
     pub go_around_airspeed_m_s: f64,
     pub go_around_load_factor_max: f64,
     pub position_weight: f64,
+    pub final_speed_margin_m_s: f64,
     pub q_reg: [f64; 9],
     pub r_reg: [f64; 4],
     pub p_reg: [f64; 9],
@@ -233,6 +236,7 @@ impl Default for OnboardSection {
             go_around_airspeed_m_s: g.airspeed,
             go_around_load_factor_max: g.load_factor_max,
             position_weight: 0.1,
+            final_speed_margin_m_s: FINAL_SPEED_MARGIN,
             q_reg,
             r_reg: [1.0, 10.0, 1.0, 1.0],
             p_reg: q_reg.map(|v| 10.0 * v),
@@ -449,11 +453,18 @@ impl OnboardSection {
     }
 }
 
+/// The default `[onboard] final_speed_margin_m_s` \[m/s\]: it takes the
+/// reference scenarios' `v_f` of 1.15 `airspeed_min` (13.8 m/s) to 1.3
+/// (15.6 m/s), the approach speed over the stall that pilots fly before
+/// they add a gust increment (docs/campaign.md, "An approach speed margin").
+pub const FINAL_SPEED_MARGIN: f64 = 1.8;
+
 impl OnboardSection {
-    /// `scenario` with the weights of the loop's plans: the position
-    /// weight on `e_x`, `e_y` (ten times that at the end) and the
-    /// regulator's weights, every one checked by the core.
-    pub fn plan_weights(&self, scenario: &Scenario) -> Result<Scenario, Error> {
+    /// `scenario` as the loop plans it: the position weight on `e_x`,
+    /// `e_y` (ten times that at the end), the regulator's weights and the
+    /// touchdown speed `v_f + final_speed_margin_m_s`, every one checked
+    /// by the core.
+    pub fn plan_scenario(&self, scenario: &Scenario) -> Result<Scenario, Error> {
         let w = self.position_weight;
         if !(w.is_finite() && w > 0.0) {
             return Err(Error::input(
@@ -462,7 +473,12 @@ impl OnboardSection {
                 "a finite number > 0",
             ));
         }
+        let margin = non_negative(
+            "onboard.final_speed_margin_m_s",
+            self.final_speed_margin_m_s,
+        )?;
         let mut sc = *scenario;
+        sc.v_f += margin;
         use rdv_core::model::state::{EX, EY};
         for i in [EX, EY] {
             sc.weights.q[i] = w;

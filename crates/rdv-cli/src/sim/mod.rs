@@ -162,7 +162,7 @@ pub fn simulate(
     let onboard = overrides.apply_onboard(file.onboard.clone().unwrap_or_default());
     let touchdown = file.touchdown.clone().unwrap_or_default();
     let (core, settings) = file.to_core()?;
-    let problem = Problem::new(&onboard.plan_weights(&core)?, k).map_err(Error::from_core)?;
+    let problem = Problem::new(&onboard.plan_scenario(&core)?, k).map_err(Error::from_core)?;
     let flight_settings = section.to_flight(&core, &onboard, &touchdown, threads)?;
     let flight = fly(&problem, &settings, &flight_settings)?;
     Ok(Simulation {

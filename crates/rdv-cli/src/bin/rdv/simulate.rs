@@ -67,9 +67,12 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         threads: Some(threads),
     };
     // a campaign episode's replay flies as the campaign flew it; another
-    // scenario that no trajectory can solve is explained, not flown
+    // scenario whose plans (the loop's, with its final speed margin) no
+    // trajectory can solve is explained, not flown
     if episode.is_none() {
-        rdv_cli::precheck::precheck(&file.to_core()?.0, &file.name, k)?;
+        let onboard = overrides.apply_onboard(file.onboard.clone().unwrap_or_default());
+        let planned = onboard.plan_scenario(&file.to_core()?.0)?;
+        rdv_cli::precheck::precheck(&planned, &file.name, k)?;
     }
     let (file, text) = match episode {
         Some(e) => {
