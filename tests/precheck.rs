@@ -247,3 +247,41 @@ fn a_descent_steeper_than_the_models_glide_warns_whatever_the_vertical_wind() {
         assert!((c.allowed[0].to_degrees() + 3.31).abs() < 0.05, "{c:?}");
     }
 }
+
+/// A 5.5 m/s headwind: the scenario's own touchdown (13.8 m/s, airspeed
+/// 19.3 m/s) passes, so `rdv check` and `rdv solve` accept it, but the
+/// onboard loop's plans touch down 1.8 m/s faster (airspeed 21.1 m/s,
+/// over 20), and `rdv simulate` refuses it, exit 2, naming both keys
+/// and writing nothing.
+#[test]
+fn simulate_checks_the_loops_touchdown_speed_with_its_margin() {
+    let text = straight_with(&[
+        ("north_m_s = -4.33", "north_m_s = -3.8891"),
+        ("east_m_s = 2.5", "east_m_s = -3.8891"),
+    ]);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), &text).unwrap();
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["check", "s.toml"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["simulate", "--scenario", "s.toml", "--out", "s.mcap"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    for says in [
+        "fails the feasibility pre-check",
+        "manoeuvre.final_speed_m_s = 15.6",
+        "(13.8 m/s in the file) plus [onboard] final_speed_margin_m_s (1.8 m/s)",
+    ] {
+        assert!(stderr.contains(says), "{says}: {stderr}");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "only the scenario: {left:?}");
+}

@@ -71,8 +71,27 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
     // trajectory can solve is explained, not flown
     if episode.is_none() {
         let onboard = overrides.apply_onboard(file.onboard.clone().unwrap_or_default());
-        let planned = onboard.plan_scenario(&file.to_core()?.0)?;
-        rdv_cli::precheck::precheck(&planned, &file.name, k)?;
+        let core = file.to_core()?.0;
+        let planned = onboard.plan_scenario(&core)?;
+        let margin = onboard.final_speed_margin_m_s;
+        rdv_cli::precheck::precheck(&planned, &file.name, k).map_err(|e| match e {
+            Error::Infeasible {
+                scenario,
+                k_aggr,
+                mut reasons,
+            } if margin > 0.0 && reasons.iter().any(|r| r.contains("final_speed_m_s")) => {
+                reasons.push(format!(
+                    "the loop's plans touch down at manoeuvre.final_speed_m_s ({} m/s in the file) plus [onboard] final_speed_margin_m_s ({margin} m/s): lower either",
+                    core.v_f
+                ));
+                Error::Infeasible {
+                    scenario,
+                    k_aggr,
+                    reasons,
+                }
+            }
+            other => other,
+        })?;
     }
     let (file, text) = match episode {
         Some(e) => {
