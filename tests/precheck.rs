@@ -56,6 +56,21 @@ fn tailwind() -> String {
     ])
 }
 
+/// `rdv check` of `text` exits 0; returns the directory holding it as
+/// `s.toml` and the check's report.
+fn accepted(text: &str) -> (tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), text).unwrap();
+    let out = rdv()
+        .current_dir(dir.path())
+        .args(["check", "s.toml"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    (dir, stdout)
+}
+
 /// `rdv check` and `rdv solve` of `text` both exit 2 with every phrase of
 /// `says` in the message, and the solve writes nothing.
 fn rejected(text: &str, says: &[&str]) {
@@ -173,15 +188,7 @@ fn a_road_of_31_arcs_from_the_start_is_rejected_and_solved_anyway_is_infeasible(
 /// constraint met.
 #[test]
 fn the_same_arcs_after_a_straight_converge_with_every_constraint_met() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("s.toml"), arcs(30, 100.0)).unwrap();
-    let out = rdv()
-        .current_dir(dir.path())
-        .args(["check", "s.toml"])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let (dir, stdout) = accepted(&arcs(30, 100.0));
     assert!(
         stdout.contains("warning ugv.path[1]: at the planned speed"),
         "{stdout}"
@@ -259,15 +266,7 @@ fn simulate_checks_the_loops_touchdown_speed_with_its_margin() {
         ("north_m_s = -4.33", "north_m_s = -3.8891"),
         ("east_m_s = 2.5", "east_m_s = -3.8891"),
     ]);
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("s.toml"), &text).unwrap();
-    let out = rdv()
-        .current_dir(dir.path())
-        .args(["check", "s.toml"])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let (dir, _) = accepted(&text);
     let out = rdv()
         .current_dir(dir.path())
         .args(["simulate", "--scenario", "s.toml", "--out", "s.mcap"])

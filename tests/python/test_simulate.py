@@ -103,6 +103,17 @@ def test_bad_input_names_the_parameter(kwargs, name):
         rdv.simulate(rdv.Scenario.default(), **kwargs)
 
 
+def test_a_scenario_whose_loop_plans_fail_the_precheck_is_refused():
+    # a 5.5 m/s headwind: the file's 13.8 m/s touchdown passes, the loop's
+    # 15.6 m/s (with its 1.8 m/s margin) asks an airspeed over the limit
+    text = rdv.Scenario.default().to_toml()
+    for old, new in [("north_m_s = -4.33", "north_m_s = -3.8891"), ("east_m_s = 2.5", "east_m_s = -3.8891")]:
+        assert old in text, old
+        text = text.replace(old, new)
+    with pytest.raises(rdv.ScenarioError, match=r"fails the feasibility pre-check(.|\n)*final_speed_margin_m_s"):
+        rdv.simulate(rdv.Scenario.from_toml(text), kaggr=0.5)
+
+
 def test_plot_simulation_draws_every_panel(flown, tmp_path):
     pytest.importorskip("matplotlib")
     from rdv.plot import plot_simulation

@@ -22,7 +22,7 @@ use rdv_cli::log::sim::{
 };
 use rdv_cli::log::{logged_trajectory, mcap_bytes, read_mcap as read_log};
 use rdv_cli::offline::certify_trajectory;
-use rdv_cli::overrides::{check_threads, Caller, Overrides};
+use rdv_cli::overrides::{check_threads, Caller, Overrides, Precheck};
 use rdv_cli::polish::PolishOptions;
 use rdv_cli::record::{Columns, StateRecord};
 use rdv_cli::scenario_file::{builtin_text, ScenarioFile};
@@ -441,6 +441,7 @@ fn simulate(
         replan_period,
         replan_deadline,
         threads: Some(check_threads(threads, caller).map_err(to_py)?),
+        precheck: Precheck::Enforce,
     };
     let file = ScenarioFile::parse(text, "scenario").map_err(to_py)?;
     let text = text.to_string();

@@ -5,7 +5,7 @@
 
 use super::dispersions::{Dispersions, Draw, KEYS};
 use crate::error::Error;
-use crate::overrides::Caller;
+use crate::overrides::{Caller, Precheck};
 use crate::scenario_file::ScenarioFile;
 use crate::sim::config::GustEntry;
 use crate::sim::summary::SimSummary;
@@ -275,6 +275,8 @@ pub fn prepare(
         w20: Some(get("turbulence")),
         seed: Some(draw.seed),
         threads: Some(1),
+        // a drawn episode whose plans fail is flown as a safe abort
+        precheck: Precheck::Skip,
         ..SimOverrides::default()
     };
     (f, get("k_aggr"), overrides, values)

@@ -66,7 +66,7 @@ impl Mission {
         let onboard = overrides.apply_onboard(file.onboard.clone().unwrap_or_default());
         let touchdown = file.touchdown.clone().unwrap_or_default();
         let (core, solver) = file.to_core()?;
-        let scenario = onboard.plan_scenario(&core)?;
+        let scenario = onboard.checked_plan_scenario(&core, &file.name, k, overrides.precheck)?;
         let mut loop_settings = section.to_flight(&core, &onboard, &touchdown, 1)?.onboard;
         if !loop_settings.deadline.is_finite() {
             loop_settings.deadline = loop_settings.replan_period;

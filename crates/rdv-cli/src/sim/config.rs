@@ -7,6 +7,7 @@ use super::sensors::SensorNoise;
 use super::truth::{AccelFault, UgvResponse};
 use super::wind::{Gust, Shear, WindSettings, KNOT};
 use crate::error::Error;
+use crate::overrides::Precheck;
 use rdv_core::onboard::{GoAround, LoopSettings, Replanning, Touchdown};
 use rdv_core::scenario::Scenario;
 use serde::{Deserialize, Serialize};
@@ -503,5 +504,42 @@ impl OnboardSection {
             }
         })?;
         Ok(sc)
+    }
+
+    /// [`Self::plan_scenario`] of `scenario` (named `name`), refused with
+    /// its reasons if it fails the feasibility pre-check at `k_aggr` and
+    /// `precheck` asks for it; a reason that names `v_f` adds that the
+    /// loop's is the file's plus the margin, a value not in the file.
+    pub fn checked_plan_scenario(
+        &self,
+        scenario: &Scenario,
+        name: &str,
+        k_aggr: f64,
+        precheck: Precheck,
+    ) -> Result<Scenario, Error> {
+        let planned = self.plan_scenario(scenario)?;
+        if precheck == Precheck::Skip {
+            return Ok(planned);
+        }
+        let margin = self.final_speed_margin_m_s;
+        match crate::precheck::precheck(&planned, name, k_aggr) {
+            Ok(_) => Ok(planned),
+            Err(Error::Infeasible {
+                scenario: file,
+                k_aggr,
+                mut reasons,
+            }) if margin > 0.0 && reasons.iter().any(|r| r.contains("final_speed_m_s")) => {
+                reasons.push(format!(
+                    "the loop's plans touch down at manoeuvre.final_speed_m_s ({} m/s in the file) plus [onboard] final_speed_margin_m_s ({margin} m/s): lower either",
+                    scenario.v_f
+                ));
+                Err(Error::Infeasible {
+                    scenario: file,
+                    k_aggr,
+                    reasons,
+                })
+            }
+            Err(other) => Err(other),
+        }
     }
 }

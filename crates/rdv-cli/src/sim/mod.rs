@@ -19,7 +19,7 @@ pub mod vehicles;
 pub mod wind;
 
 use crate::error::Error;
-use crate::overrides::{check_kaggr, check_threads, Caller};
+use crate::overrides::{check_kaggr, check_threads, Caller, Precheck};
 use crate::scenario_file::ScenarioFile;
 use config::{Level, OnboardSection, ReplanKind, ShearKind, SimulationSection, TouchdownSection};
 use flight::{fly, Flight};
@@ -46,6 +46,9 @@ pub struct SimOverrides {
     pub replan_deadline: Option<f64>,
     /// Solver threads (0: one per core; the result does not depend on it).
     pub threads: Option<usize>,
+    /// Whether the loop's plan scenario is first pre-checked (a campaign
+    /// episode and its replay skip it: a plan that fails is a safe abort).
+    pub precheck: Precheck,
 }
 
 impl SimOverrides {
@@ -162,7 +165,8 @@ pub fn simulate(
     let onboard = overrides.apply_onboard(file.onboard.clone().unwrap_or_default());
     let touchdown = file.touchdown.clone().unwrap_or_default();
     let (core, settings) = file.to_core()?;
-    let problem = Problem::new(&onboard.plan_scenario(&core)?, k).map_err(Error::from_core)?;
+    let planned = onboard.checked_plan_scenario(&core, &file.name, k, overrides.precheck)?;
+    let problem = Problem::new(&planned, k).map_err(Error::from_core)?;
     let flight_settings = section.to_flight(&core, &onboard, &touchdown, threads)?;
     let flight = fly(&problem, &settings, &flight_settings)?;
     Ok(Simulation {

@@ -7,7 +7,7 @@ use rdv_cli::campaign::episode::prepare;
 use rdv_cli::error::Error;
 use rdv_cli::files::Output;
 use rdv_cli::log::sim::write_sim_mcap;
-use rdv_cli::overrides::{check_kaggr, check_threads, Caller};
+use rdv_cli::overrides::{check_kaggr, check_threads, Caller, Precheck};
 use rdv_cli::scenario_file::ScenarioFile;
 use rdv_cli::sim::config::{Level, ReplanKind, ShearKind};
 use rdv_cli::sim::summary::SimSummary;
@@ -65,38 +65,16 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode, Error> {
         replan_period: a.replan_period,
         replan_deadline: a.replan_deadline,
         threads: Some(threads),
+        // the loop's plans (with its final speed margin) that no
+        // trajectory can solve are explained, not flown
+        precheck: Precheck::Enforce,
     };
-    // a campaign episode's replay flies as the campaign flew it; another
-    // scenario whose plans (the loop's, with its final speed margin) no
-    // trajectory can solve is explained, not flown
-    if episode.is_none() {
-        let onboard = overrides.apply_onboard(file.onboard.clone().unwrap_or_default());
-        let core = file.to_core()?.0;
-        let planned = onboard.plan_scenario(&core)?;
-        let margin = onboard.final_speed_margin_m_s;
-        rdv_cli::precheck::precheck(&planned, &file.name, k).map_err(|e| match e {
-            Error::Infeasible {
-                scenario,
-                k_aggr,
-                mut reasons,
-            } if margin > 0.0 && reasons.iter().any(|r| r.contains("final_speed_m_s")) => {
-                reasons.push(format!(
-                    "the loop's plans touch down at manoeuvre.final_speed_m_s ({} m/s in the file) plus [onboard] final_speed_margin_m_s ({margin} m/s): lower either",
-                    core.v_f
-                ));
-                Error::Infeasible {
-                    scenario,
-                    k_aggr,
-                    reasons,
-                }
-            }
-            other => other,
-        })?;
-    }
     let (file, text) = match episode {
         Some(e) => {
+            // a replay flies as the campaign flew it
             overrides.w20 = e.overrides.w20;
             overrides.seed = e.overrides.seed;
+            overrides.precheck = e.overrides.precheck;
             let text = e.file.to_toml();
             (e.file, text)
         }
