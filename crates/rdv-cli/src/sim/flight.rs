@@ -129,6 +129,9 @@ impl FlightOutcome {
                 "no touchdown within the horizon".into()
             }
             FlightOutcome::Aborted(r) => match r {
+                rdv_core::onboard::AbortReason::PredictedMiss(
+                    rdv_core::onboard::Miss::NoTouchdown,
+                ) => "the plan predicted no touchdown below the decision height".into(),
                 rdv_core::onboard::AbortReason::PredictedMiss(m) => {
                     format!(
                         "the plan predicted a {} miss below the decision height",
