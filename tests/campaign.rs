@@ -209,12 +209,20 @@ fn bad_dispersion_files_exit_2_naming_the_key() {
 /// The reference light campaign: the straight scenario and the text of
 /// its dispersion file.
 fn light_campaign() -> (rdv_cli::scenario_file::ScenarioFile, String) {
+    reference_campaign("straight", "straight_light")
+}
+
+/// `scenarios/{scenario}.toml` and the text of
+/// `scenarios/campaigns/{dispersions}.toml`.
+fn reference_campaign(
+    scenario: &str,
+    dispersions: &str,
+) -> (rdv_cli::scenario_file::ScenarioFile, String) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (base, _) =
-        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
-    let text =
-        std::fs::read_to_string(root.join("scenarios/campaigns/straight_light.toml")).unwrap();
-    (base, text)
+    let file = root.join(format!("scenarios/{scenario}.toml"));
+    let (base, _) = rdv_cli::scenario_file::ScenarioFile::load(&file).unwrap();
+    let file = root.join(format!("scenarios/campaigns/{dispersions}.toml"));
+    (base, std::fs::read_to_string(file).unwrap())
 }
 
 /// The straight scenario and the reference moderate dispersions.
@@ -222,11 +230,7 @@ fn moderate_campaign() -> (
     rdv_cli::scenario_file::ScenarioFile,
     rdv_cli::campaign::dispersions::Dispersions,
 ) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (base, _) =
-        rdv_cli::scenario_file::ScenarioFile::load(&root.join("scenarios/straight.toml")).unwrap();
-    let file = root.join("scenarios/campaigns/straight_moderate.toml");
-    let text = std::fs::read_to_string(file).unwrap();
+    let (base, text) = reference_campaign("straight", "straight_moderate");
     let d = rdv_cli::campaign::dispersions::Dispersions::parse(&text, "straight_moderate.toml");
     (base, d.unwrap())
 }
@@ -274,7 +278,8 @@ fn moderate_episodes_that_failed_three_replans_fly_every_replan() {
 
 /// Episodes 1 and 85 of the reference light campaign (seed 1) abort after
 /// three failed replans with one real-time Newton step per replan, and
-/// land with the default of three (docs/campaign.md, "Replans compute
+/// land with the default of eight (three until "Eight replan steps" in
+/// docs/campaign.md; they landed with three too; "Replans compute
 /// their own gains"; until then it was episodes 5 and 19, which land with
 /// one step now).
 #[test]
@@ -282,9 +287,9 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
     let (base, text) = light_campaign();
-    assert!(text.contains("replan_steps           = { fixed = 3 }"));
+    assert!(text.contains("replan_steps           = { fixed = 8 }"));
     let one_step = text.replace(
-        "replan_steps           = { fixed = 3 }",
+        "replan_steps           = { fixed = 8 }",
         "replan_steps           = { fixed = 1 }",
     );
     let default = Dispersions::parse(&text, "straight_light.toml").unwrap();
@@ -350,8 +355,9 @@ fn first_plans_that_start_above_the_airspeed_limit_converge() {
 /// puts the UAV below the plan, and a replan below 2 m takes that sink as
 /// its start. Committed at 0.5 m (the default until 2026-12-24) it misses:
 /// it touched down sinking too fast until replans computed their own
-/// gains, and since then its plan predicts a miss below 2 m, and the
-/// go-around from there touches the ground. Committed at the default 2 m,
+/// gains; then its plan predicted a miss below 2 m and the go-around from
+/// there touched the ground; with eight replan steps it touches down
+/// sinking too fast again. Committed at the default 2 m,
 /// the tracking flies the plan in force to touchdown and it lands
 /// (docs/campaign.md, "No replans below the commit height"). Both with the
 /// plans at the scenario's own final speed (margin 0): the default margin
@@ -372,9 +378,93 @@ fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
     low.onboard = Some(onboard);
     let (row, _) = fly(&low, &d, 1, 13).unwrap();
     assert_eq!(row.outcome, Outcome::Missed, "{}", row.reason);
-    assert_eq!(row.reason, "touched the ground during the go-around");
+    assert_eq!(row.reason, "touched down outside the sink rate tolerance");
     let (row, _) = fly(&base, &d, 1, 13).unwrap();
     assert_eq!(row.outcome, Outcome::Landed, "{}", row.reason);
     let sink = row.touchdown.map(|t| t[5]);
     assert!(sink.is_some_and(|s| s < 1.0), "sink rate {sink:?} m/s");
+}
+
+/// turn90 light episodes 2 and 11 (seed 1) abort with three real-time
+/// Newton steps a replan: after the UGV's 35 m turn, tighter than the
+/// UAV's, each replan is far from its optimum (decrements of 900 to 3e6
+/// on episode 2) and flies the error out to 10 to 20 m; three replans in
+/// a row fail, or the docking funnel leaves no time to close the lateral
+/// error. With the default of eight both land (docs/campaign.md, "Eight
+/// replan steps").
+#[test]
+fn turn90_episodes_that_aborted_with_three_replan_steps_land_with_eight() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let (base, text) = reference_campaign("turn90", "turn90_light");
+    let three = text.replace(
+        "replan_steps           = { fixed = 8 }",
+        "replan_steps           = { fixed = 3 }",
+    );
+    assert_ne!(three, text);
+    let eight = Dispersions::parse(&text, "turn90_light.toml").unwrap();
+    let three = Dispersions::parse(&three, "three steps").unwrap();
+    for (episode, reason) in [
+        (2, "3 replans in a row failed"),
+        (
+            11,
+            "the plan predicted a lateral miss below the decision height",
+        ),
+    ] {
+        let (row, _) = fly(&base, &three, 1, episode).unwrap();
+        assert_eq!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
+        assert_eq!(row.reason, reason, "{episode}");
+        let (row, _) = fly(&base, &eight, 1, episode).unwrap();
+        assert_eq!(row.outcome, Outcome::Landed, "{episode}: {}", row.reason);
+    }
+}
+
+/// turn90 light episodes 36 and 56 (seed 1): the first plan stalls in
+/// the last barrier stage with a barrier of 1.1e4 and 1.3e4 on a cost of
+/// 450, from violations of 1.0 % of a constraint's range at `delta` 4e-7.
+/// Judged by its barrier alone it was no plan and the loop never engaged;
+/// it keeps every violation within `SLIGHT_VIOLATION` and is flown
+/// (docs/campaign.md, "Slight violations flown").
+#[test]
+fn turn90_first_plans_stalled_on_slight_violations_engage_the_loop() {
+    use rdv_cli::campaign::dispersions::Dispersions;
+    use rdv_cli::campaign::episode::{fly, Outcome};
+    let (base, text) = reference_campaign("turn90", "turn90_light");
+    let d = Dispersions::parse(&text, "turn90_light.toml").unwrap();
+    for episode in [36, 56] {
+        let (row, sim) = fly(&base, &d, 1, episode).unwrap();
+        assert_eq!(row.first_plan.0, "stalled", "{episode}");
+        assert!(sim.is_some(), "{episode}: {}", row.reason);
+        assert_eq!(row.outcome, Outcome::Landed, "{episode}: {}", row.reason);
+    }
+}
+
+/// The reference dispersion files are what `rdv campaign
+/// --print-dispersions` prints for their scenario (the moderate one with
+/// its turbulence level), so a changed default reaches them.
+#[test]
+fn the_reference_dispersion_files_are_the_printed_defaults() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for (scenario, dispersions) in [
+        ("straight", "straight_light"),
+        ("straight", "straight_moderate"),
+        ("turn90", "turn90_light"),
+    ] {
+        let file = format!("scenarios/{scenario}.toml");
+        let (code, printed, err) = run(
+            &root,
+            &["campaign", "--print-dispersions", "--scenario", &file],
+        );
+        assert_eq!(code, 0, "{err}");
+        let (_, shipped) = reference_campaign(scenario, dispersions);
+        let printed = if dispersions.ends_with("moderate") {
+            printed.replace(
+                "turbulence             = { fixed = \"light\" }                      #",
+                "turbulence             = { fixed = \"moderate\" }                    #",
+            )
+        } else {
+            printed
+        };
+        assert_eq!(printed, shipped, "{dispersions}");
+    }
 }

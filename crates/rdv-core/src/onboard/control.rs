@@ -408,15 +408,29 @@ fn flyable(o: &Outcome, max_relative_decrement: f64, eps_final: f64) -> bool {
     candidate && !violating(o, eps_final)
 }
 
+/// The largest violation, in scaled units (a fraction of a two-sided
+/// bound's range), that a plan whose barrier prices violations may still
+/// keep on every constraint and be flown: 2 % is 0.16 m/s of airspeed,
+/// 1 deg of roll, 0.04 N of thrust, far inside what the turbulence does to
+/// the truth. At `delta` of 1e-7 so small a violation makes a barrier of
+/// thousands and stalls the line search; turn90's stalled first plans
+/// kept at most 1.0 % (docs/campaign.md, "Slight violations flown").
+pub const SLIGHT_VIOLATION: f64 = 0.02;
+
 /// Whether a trajectory of the last barrier stage (`eps` at `eps_final`)
-/// has a barrier above its cost (at least 1): within its constraints (or
-/// the shifts its start forces) the barrier is of order `eps_final` a
-/// knot, so one that large prices violations in its quadratic branch
-/// (solver.md §2), however small the decrement beside it. `true` for a
-/// non-finite barrier or cost. Earlier stages weigh the barrier more, and a
-/// budget's best from one is judged by the monitor.
+/// has a barrier above its cost (at least 1) and a constraint violated by
+/// more than [`SLIGHT_VIOLATION`] (or beyond the shift its start forces):
+/// within its constraints the barrier is of order `eps_final` a knot, so
+/// one that large prices violations in its quadratic branch (solver.md
+/// §2), however small the decrement beside it; at the last stage's tiny
+/// `delta` a slight violation is priced so too. `true` for a non-finite
+/// barrier or cost. Earlier stages weigh the barrier more, and a budget's
+/// best from one is judged by the monitor.
 fn violating(o: &Outcome, eps_final: f64) -> bool {
-    let within = o.cost.is_finite() && o.barrier <= o.cost.abs().max(1.0);
+    let finite = o.cost.is_finite() && o.barrier.is_finite();
+    let unpriced = o.barrier <= o.cost.abs().max(1.0);
+    let slight = o.smallest_margin >= -SLIGHT_VIOLATION;
+    let within = finite && (unpriced || slight);
     crate::pronto::last_stage(o.eps, eps_final) && !within
 }
 
@@ -518,6 +532,24 @@ mod tests {
                 ..priced(0.5)
             };
             assert!(!flyable(&no_cost, 10.0, EPS_FINAL), "{status:?}");
+        }
+        // a barrier that prices slight violations alone is flown
+        for status in [Status::Stalled, Status::IterationLimit] {
+            let slight = |margin: f64| Outcome {
+                barrier: 1.1e4,
+                smallest_margin: margin,
+                ..outcome(status, 1e-3)
+            };
+            assert!(flyable(&slight(-0.0098), 10.0, EPS_FINAL), "{status:?}");
+            assert!(flyable(&slight(-0.02), 10.0, EPS_FINAL), "{status:?}");
+            assert!(!flyable(&slight(-0.0201), 10.0, EPS_FINAL), "{status:?}");
+            assert!(!flyable(&slight(-7.9), 10.0, EPS_FINAL), "{status:?}");
+            assert!(!flyable(&slight(f64::NAN), 10.0, EPS_FINAL), "{status:?}");
+            let unbounded = Outcome {
+                barrier: f64::INFINITY,
+                ..slight(0.0)
+            };
+            assert!(!flyable(&unbounded, 10.0, EPS_FINAL), "{status:?}");
         }
         // a cost below 1 allows a barrier of 1
         let small = Outcome {

@@ -86,10 +86,13 @@ impl Default for GoAround {
     }
 }
 
-/// Newton steps of a real-time replan by default: one step from a plan
-/// the turbulence has pushed away leaves it too far from its optimum too
-/// often (docs/campaign-history.md, "Replan steps").
-pub const REAL_TIME_STEPS: usize = 3;
+/// Newton steps of a real-time replan by default, at most (a replan whose
+/// decrement meets the tolerance ends early): one step from a plan the
+/// turbulence has pushed away leaves it too far from its optimum too often
+/// (docs/campaign-history.md, "Replan steps"), and three too often after
+/// the UGV's turn on turn90, where the plan changes most
+/// (docs/campaign.md, "Eight replan steps").
+pub const REAL_TIME_STEPS: usize = 8;
 
 /// The onboard loop's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -296,6 +296,7 @@ impl Pronto<'_, '_, '_> {
         out.stages = self.stage + 1;
         out.cost = value.cost;
         out.barrier = value.barrier;
+        out.smallest_margin = value.smallest_margin;
         out.decrement = self.decrement;
         out.eps = sp.eps;
         out.delta = sp.delta;

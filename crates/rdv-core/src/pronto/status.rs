@@ -98,6 +98,10 @@ pub struct Outcome {
     pub cost: f64,
     /// Barrier terms of the returned trajectory, in its last stage.
     pub barrier: f64,
+    /// Smallest scaled margin of the returned trajectory over the
+    /// constraints not in elastic mode, from their bounds as moved by what
+    /// the start forces (negative: one is violated; solver.md §2, §4).
+    pub smallest_margin: f64,
     /// Last Newton decrement computed.
     pub decrement: f64,
     /// Final barrier weight.
@@ -121,6 +125,7 @@ impl Outcome {
             stages: 0,
             cost: f64::NAN,
             barrier: f64::NAN,
+            smallest_margin: f64::NAN,
             decrement: f64::NAN,
             eps: f64::NAN,
             delta: f64::NAN,
