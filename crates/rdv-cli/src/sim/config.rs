@@ -8,6 +8,8 @@ use super::truth::{AccelFault, UgvResponse};
 use super::wind::{Gust, Shear, WindSettings, KNOT};
 use crate::error::Error;
 use crate::overrides::Precheck;
+use crate::precheck::refuse_failed;
+use rdv_core::assessment::{assess, CheckKind};
 use rdv_core::onboard::{GoAround, LoopSettings, Replanning, Touchdown};
 use rdv_core::scenario::Scenario;
 use serde::{Deserialize, Serialize};
@@ -521,25 +523,29 @@ impl OnboardSection {
         if precheck == Precheck::Skip {
             return Ok(planned);
         }
+        let assessment = assess(&planned, k_aggr);
         let margin = self.final_speed_margin_m_s;
-        match crate::precheck::precheck(&planned, name, k_aggr) {
-            Ok(_) => Ok(planned),
-            Err(Error::Infeasible {
+        let touchdown_fails = assessment
+            .failures()
+            .any(|c| c.kind == CheckKind::FinalAirspeed);
+        refuse_failed(&planned, name, k_aggr, &assessment).map_err(|e| match e {
+            Error::Infeasible {
                 scenario: file,
                 k_aggr,
                 mut reasons,
-            }) if margin > 0.0 && reasons.iter().any(|r| r.contains("final_speed_m_s")) => {
+            } if margin > 0.0 && touchdown_fails => {
                 reasons.push(format!(
                     "the loop's plans touch down at manoeuvre.final_speed_m_s ({} m/s in the file) plus [onboard] final_speed_margin_m_s ({margin} m/s): lower either",
                     scenario.v_f
                 ));
-                Err(Error::Infeasible {
+                Error::Infeasible {
                     scenario: file,
                     k_aggr,
                     reasons,
-                })
+                }
             }
-            Err(other) => Err(other),
-        }
+            other => other,
+        })?;
+        Ok(planned)
     }
 }
