@@ -225,6 +225,28 @@ fn reference_campaign(
     (base, std::fs::read_to_string(file).unwrap())
 }
 
+/// `base` with its `[onboard] final_speed_margin_m_s` set to `margin`.
+fn with_margin(
+    mut base: rdv_cli::scenario_file::ScenarioFile,
+    margin: f64,
+) -> rdv_cli::scenario_file::ScenarioFile {
+    let mut onboard = base.onboard.clone().unwrap_or_default();
+    onboard.final_speed_margin_m_s = margin;
+    base.onboard = Some(onboard);
+    base
+}
+
+/// `text`, a reference dispersion file (whose replans take the default
+/// eight steps), with `replan_steps` fixed at `steps`.
+fn with_replan_steps(text: &str, steps: usize) -> String {
+    let default = "replan_steps           = { fixed = 8 }";
+    assert!(text.contains(default));
+    text.replace(
+        default,
+        &format!("replan_steps           = {{ fixed = {steps} }}"),
+    )
+}
+
 /// The straight scenario and the reference moderate dispersions.
 fn moderate_campaign() -> (
     rdv_cli::scenario_file::ScenarioFile,
@@ -245,10 +267,7 @@ fn moderate_campaign() -> (
 fn moderate_episodes_that_missed_at_the_scenarios_final_speed_land_with_the_margin() {
     use rdv_cli::campaign::episode::{fly, Outcome};
     let (base, d) = moderate_campaign();
-    let mut bare = base.clone();
-    let mut onboard = bare.onboard.clone().unwrap_or_default();
-    onboard.final_speed_margin_m_s = 0.0;
-    bare.onboard = Some(onboard);
+    let bare = with_margin(base.clone(), 0.0);
     for episode in [2, 14, 18] {
         let (row, _) = fly(&bare, &d, 1, episode).unwrap();
         assert_eq!(row.outcome, Outcome::Missed, "{episode}: {}", row.reason);
@@ -287,11 +306,7 @@ fn the_default_replan_steps_land_episodes_one_step_aborted() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
     let (base, text) = light_campaign();
-    assert!(text.contains("replan_steps           = { fixed = 8 }"));
-    let one_step = text.replace(
-        "replan_steps           = { fixed = 8 }",
-        "replan_steps           = { fixed = 1 }",
-    );
+    let one_step = with_replan_steps(&text, 1);
     let default = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let one = Dispersions::parse(&one_step, "one step").unwrap();
     for episode in [1, 85] {
@@ -366,10 +381,8 @@ fn first_plans_that_start_above_the_airspeed_limit_converge() {
 fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
-    let (mut base, text) = light_campaign();
-    let mut bare = base.onboard.clone().unwrap_or_default();
-    bare.final_speed_margin_m_s = 0.0;
-    base.onboard = Some(bare);
+    let (base, text) = light_campaign();
+    let base = with_margin(base, 0.0);
     let d = Dispersions::parse(&text, "straight_light.toml").unwrap();
     let mut low = base.clone();
     let mut onboard = low.onboard.clone().unwrap_or_default();
@@ -397,10 +410,7 @@ fn turn90_episodes_that_aborted_with_three_replan_steps_land_with_eight() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
     let (base, text) = reference_campaign("turn90", "turn90_light");
-    let three = text.replace(
-        "replan_steps           = { fixed = 8 }",
-        "replan_steps           = { fixed = 3 }",
-    );
+    let three = with_replan_steps(&text, 3);
     assert_ne!(three, text);
     let eight = Dispersions::parse(&text, "turn90_light.toml").unwrap();
     let three = Dispersions::parse(&three, "three steps").unwrap();
