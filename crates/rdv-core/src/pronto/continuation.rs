@@ -208,14 +208,17 @@ impl Pronto<'_, '_, '_> {
         let decrement = -dh;
         self.decrement = decrement;
         let scale = value.merit.abs().max(1.0);
-        // an intermediate stage ends early only on a feasible trajectory: a
-        // violation left behind meets the next stage's smaller delta, whose
-        // quadratic branch is (1/delta_factor)^2 stiffer, and the steps stall
+        // an intermediate stage ends early only on a trajectory that is
+        // feasible or violates no margin by more than this stage's delta: a
+        // deeper violation left behind meets the next stage's smaller delta,
+        // whose quadratic branch is (1/delta_factor)^2 stiffer, and the steps
+        // stall; a shallower one the next stage's first steps remove
+        // (solver.md §2, §10)
         let within = decrement <= stage.tolerance * scale;
         let converged = within
             && (stage.last
                 || decrement <= s.feasibility_tolerance * scale
-                || value.smallest_margin >= 0.0);
+                || value.worst_violation <= sp.delta);
         if converged {
             return Ok(Iterated::Converged);
         }
