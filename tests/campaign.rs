@@ -398,15 +398,16 @@ fn below_the_commit_height_the_plan_in_force_is_flown_to_touchdown() {
     assert!(sink.is_some_and(|s| s < 1.0), "sink rate {sink:?} m/s");
 }
 
-/// turn90 light episodes 2 and 11 (seed 1) abort with three real-time
-/// Newton steps a replan: after the UGV's 35 m turn, tighter than the
-/// UAV's, each replan is far from its optimum (decrements of 900 to 3e6
-/// on episode 2) and flies the error out to 10 to 20 m; three replans in
-/// a row fail, or the docking funnel leaves no time to close the lateral
-/// error. With the default of eight both land (docs/campaign.md, "Eight
-/// replan steps").
+/// turn90 light episode 2 (seed 1) aborts with three real-time Newton
+/// steps a replan: after the UGV's 35 m turn, tighter than the UAV's, each
+/// replan is far from its optimum (decrements of 900 to 3e6) and flies the
+/// error out to 10 to 20 m, and three replans in a row fail. With the
+/// default of eight it lands (docs/campaign.md, "Eight replan steps").
+/// Episode 11 also aborted with three (a predicted lateral miss) until
+/// slow full steps took Newton's full curvature (solver.md §3): its first
+/// plan changed, and it lands with three as well.
 #[test]
-fn turn90_episodes_that_aborted_with_three_replan_steps_land_with_eight() {
+fn a_turn90_episode_that_aborted_with_three_replan_steps_lands_with_eight() {
     use rdv_cli::campaign::dispersions::Dispersions;
     use rdv_cli::campaign::episode::{fly, Outcome};
     let (base, text) = reference_campaign("turn90", "turn90_light");
@@ -414,19 +415,11 @@ fn turn90_episodes_that_aborted_with_three_replan_steps_land_with_eight() {
     assert_ne!(three, text);
     let eight = Dispersions::parse(&text, "turn90_light.toml").unwrap();
     let three = Dispersions::parse(&three, "three steps").unwrap();
-    for (episode, reason) in [
-        (2, "3 replans in a row failed"),
-        (
-            11,
-            "the plan predicted a lateral miss below the decision height",
-        ),
-    ] {
-        let (row, _) = fly(&base, &three, 1, episode).unwrap();
-        assert_eq!(row.outcome, Outcome::Aborted, "{episode}: {}", row.reason);
-        assert_eq!(row.reason, reason, "{episode}");
-        let (row, _) = fly(&base, &eight, 1, episode).unwrap();
-        assert_eq!(row.outcome, Outcome::Landed, "{episode}: {}", row.reason);
-    }
+    let (row, _) = fly(&base, &three, 1, 2).unwrap();
+    assert_eq!(row.outcome, Outcome::Aborted, "{}", row.reason);
+    assert_eq!(row.reason, "3 replans in a row failed");
+    let (row, _) = fly(&base, &eight, 1, 2).unwrap();
+    assert_eq!(row.outcome, Outcome::Landed, "{}", row.reason);
 }
 
 /// turn90 light episodes 36 and 56 (seed 1): the first plan stalls in

@@ -50,11 +50,12 @@ fn check_case(sc: &Scenario, k_aggr: f64, forced: bool) -> Solved {
 /// iteration at least), as an upper bound: a regression guard on the
 /// solver's path (issue 27), not a timing. The counts were measured with
 /// the default settings (`rdv solve --scenario scenarios/NAME.toml
-/// --kaggr K`), straight's and turn90's on 2026-12-24: straight's after an
-/// intermediate stage could end on violations within its delta (they were
-/// 8, 8, 7, 16, 18), turn90's after the feasibility phase stopped making
-/// input constraints elastic and the docking constraint was scaled by its
-/// bound (they were 337, 356, 293, 327, 307).
+/// --kaggr K`), on 2026-12-24: straight's after an intermediate stage could
+/// end on violations within its delta (they were 8, 8, 7, 16, 18),
+/// turn90's after slow full steps took the full curvature (they were 315,
+/// 321, 249, 304, 289; 337, 356, 293, 327, 307 before the feasibility
+/// phase stopped making input constraints elastic and the docking
+/// constraint was scaled by its bound).
 macro_rules! case {
     ($name:ident, $sc:ident, $i:expr, $forced:expr, $today:ident) => {
         #[test]
@@ -80,7 +81,7 @@ case!(turn90_k1, turn90, 4, true, TURN90);
 /// The cases' `k_aggr`, and their iterations today.
 const KS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 const STRAIGHT: [usize; 5] = [7, 8, 7, 11, 14];
-const TURN90: [usize; 5] = [315, 321, 249, 304, 289];
+const TURN90: [usize; 5] = [335, 249, 210, 258, 232];
 
 #[test]
 fn newton_decrement_converges_quadratically() {

@@ -17,14 +17,37 @@ use crate::problem::StageParams;
 /// first-order one (solver.md §3).
 const SECOND_ORDER_BACKOFF: usize = 4;
 
+/// Full steps in a row whose decrement fell by less than [`SLOW_RATE`]
+/// after which a stage's second-order directions take Newton's full
+/// curvature ([`Escalation::SlowSteps`], solver.md §3, §10).
+const SLOW_STEPS: usize = 3;
+
+/// A decrement above this fraction of the one before is slow progress:
+/// Gauss-Newton's linear rate, set by the curvature it leaves out.
+const SLOW_RATE: f64 = 0.5;
+
+/// Whether a stage whose full steps make slow progress takes Newton's full
+/// curvature (the costate-weighted RK4 Hessian) for the rest of it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Escalation {
+    /// After [`SLOW_STEPS`] slow full steps (a solve's continuation).
+    SlowSteps,
+    /// Never: a real-time iteration's cost stays that of its settings.
+    Never,
+}
+
 /// Chooses each direction's curvature: first-order at a stage's start,
 /// second-order after `second_order_switch` consecutive short steps (or
 /// after `first_order_iterations` with a switch of 0), first-order again
 /// for [`SECOND_ORDER_BACKOFF`] iterations after a second-order direction
 /// failed; and the barrier's primal-dual curvature in a stage that cut a
-/// step, or follows one that did (solver.md §3).
+/// step, or follows one that did (solver.md §3). With
+/// [`Escalation::SlowSteps`], after [`SLOW_STEPS`] full steps in a row
+/// that each cut the decrement by less than half, the rest of the stage is
+/// second-order with the full curvature (unless `second_order` is `none`).
 pub(super) struct SecondOrderPolicy {
     second_order: Curvature,
+    escalation: Escalation,
     switch: usize,
     first_order_iterations: usize,
     /// Consecutive steps the line search cut below 1/2, this stage.
@@ -35,18 +58,26 @@ pub(super) struct SecondOrderPolicy {
     barrier: BarrierCurvature,
     /// Whether this stage cut a step (the next one then starts primal-dual).
     cut: bool,
+    /// The decrement before the last accepted step's, this stage.
+    last_decrement: f64,
+    /// Slow full steps in a row, this stage (kept once it reaches
+    /// [`SLOW_STEPS`]).
+    slow_steps: usize,
 }
 
 impl SecondOrderPolicy {
-    pub(super) fn new(s: &Settings) -> Self {
+    pub(super) fn new(s: &Settings, escalation: Escalation) -> Self {
         Self {
             second_order: s.second_order,
+            escalation,
             switch: s.second_order_switch,
             first_order_iterations: s.first_order_iterations,
             short_steps: 0,
             backoff: 0,
             barrier: BarrierCurvature::Primal,
             cut: false,
+            last_decrement: f64::INFINITY,
+            slow_steps: 0,
         }
     }
 
@@ -61,21 +92,26 @@ impl SecondOrderPolicy {
             BarrierCurvature::Primal
         };
         self.cut = false;
+        self.last_decrement = f64::INFINITY;
+        self.slow_steps = 0;
     }
 
     /// The curvature of the next direction, at solve iteration `iteration`.
     pub(super) fn curvature(&mut self, iteration: usize) -> Curvature {
-        let second = self.backoff == 0
-            && if self.switch == 0 {
-                iteration >= self.first_order_iterations
-            } else {
-                self.short_steps >= self.switch
-            };
-        self.backoff = self.backoff.saturating_sub(1);
-        if second {
-            self.second_order
+        let slow = self.escalation == Escalation::SlowSteps
+            && self.second_order != Curvature::None
+            && self.slow_steps >= SLOW_STEPS;
+        let switched = if self.switch == 0 {
+            iteration >= self.first_order_iterations
         } else {
-            Curvature::None
+            self.short_steps >= self.switch
+        };
+        let second = self.backoff == 0 && (slow || switched);
+        self.backoff = self.backoff.saturating_sub(1);
+        match (second, slow) {
+            (false, _) => Curvature::None,
+            (true, true) => Curvature::Full,
+            (true, false) => self.second_order,
         }
     }
 
@@ -89,8 +125,15 @@ impl SecondOrderPolicy {
         self.backoff = SECOND_ORDER_BACKOFF;
     }
 
-    /// A step of length `gamma` was accepted.
-    fn stepped(&mut self, gamma: f64) {
+    /// A step of length `gamma` was accepted, its direction's decrement
+    /// `decrement`.
+    fn stepped(&mut self, gamma: f64, decrement: f64) {
+        if gamma == 1.0 && decrement > SLOW_RATE * self.last_decrement {
+            self.slow_steps += 1;
+        } else if self.slow_steps < SLOW_STEPS {
+            self.slow_steps = 0;
+        }
+        self.last_decrement = decrement;
         if gamma < 0.5 {
             self.short_steps += 1;
             self.barrier = BarrierCurvature::PrimalDual;
@@ -154,7 +197,7 @@ impl Pronto<'_, '_, '_> {
         }
         let mut refinements = 0usize;
         self.reset_duals(sp);
-        let mut policy = SecondOrderPolicy::new(s);
+        let mut policy = SecondOrderPolicy::new(s, Escalation::SlowSteps);
         loop {
             let last = last_stage(sp.eps, eps_final);
             let tolerance = if last {
@@ -240,7 +283,7 @@ impl Pronto<'_, '_, '_> {
         };
         self.update_duals(sp, gamma);
         self.accept();
-        policy.stepped(gamma);
+        policy.stepped(gamma, decrement);
         *value = trial;
         self.record(sp, value, decrement, gamma, curvature);
         // an intermediate stage that had converged but for a violation ends
@@ -283,5 +326,71 @@ impl Pronto<'_, '_, '_> {
         }
         self.env.iteration(&rec);
         self.iteration += 1;
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::indexing_slicing)]
+mod tests {
+    use super::{Escalation, SecondOrderPolicy, SLOW_STEPS};
+    use crate::pronto::settings::{Curvature, Settings};
+
+    /// The curvatures a policy gives over full steps whose decrements fall
+    /// by `rate` each, from iteration 10 on (past `first_order_iterations`).
+    fn curvatures(s: &Settings, escalation: Escalation, rate: f64) -> [Curvature; 6] {
+        let mut policy = SecondOrderPolicy::new(s, escalation);
+        policy.start_stage();
+        let mut decrement = 1.0;
+        core::array::from_fn(|i| {
+            let c = policy.curvature(10 + i);
+            policy.stepped(1.0, decrement);
+            decrement *= rate;
+            c
+        })
+    }
+
+    #[test]
+    fn slow_full_steps_take_the_full_curvature_for_the_rest_of_the_stage() {
+        let s = Settings::default();
+        let slow = curvatures(&s, Escalation::SlowSteps, 0.9);
+        // the first step has nothing to compare with; three slow ones follow
+        let first = SLOW_STEPS + 1;
+        assert!(
+            slow[..first].iter().all(|c| *c == Curvature::None),
+            "{slow:?}"
+        );
+        assert!(
+            slow[first..].iter().all(|c| *c == Curvature::Full),
+            "{slow:?}"
+        );
+        // fast progress, a real-time iteration, or Gauss-Newton by choice: never
+        let fast = curvatures(&s, Escalation::SlowSteps, 0.1);
+        assert!(fast.iter().all(|c| *c == Curvature::None), "{fast:?}");
+        let never = curvatures(&s, Escalation::Never, 0.9);
+        assert!(never.iter().all(|c| *c == Curvature::None), "{never:?}");
+        let gauss_newton = Settings {
+            second_order: Curvature::None,
+            ..Settings::default()
+        };
+        let gn = curvatures(&gauss_newton, Escalation::SlowSteps, 0.9);
+        assert!(gn.iter().all(|c| *c == Curvature::None), "{gn:?}");
+    }
+
+    #[test]
+    fn a_failed_full_direction_backs_off_then_escalates_again() {
+        let s = Settings::default();
+        let mut policy = SecondOrderPolicy::new(&s, Escalation::SlowSteps);
+        policy.start_stage();
+        let mut decrement = 1.0;
+        for i in 0..=SLOW_STEPS {
+            let _ = policy.curvature(10 + i);
+            policy.stepped(1.0, decrement);
+            decrement *= 0.9;
+        }
+        assert_eq!(policy.curvature(20), Curvature::Full);
+        policy.fell_back();
+        let backoff: [Curvature; 4] = core::array::from_fn(|i| policy.curvature(21 + i));
+        assert!(backoff.iter().all(|c| *c == Curvature::None), "{backoff:?}");
+        assert_eq!(policy.curvature(25), Curvature::Full);
     }
 }

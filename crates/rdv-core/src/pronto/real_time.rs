@@ -6,7 +6,7 @@
 //! infeasible projection's merit finite, and each step moves it back
 //! towards the constraints.
 
-use super::continuation::{next_stage, Iterated, SecondOrderPolicy, Stage};
+use super::continuation::{next_stage, Escalation, Iterated, SecondOrderPolicy, Stage};
 use super::merit::Which;
 use super::record::SolverPhase;
 use super::{check_setup, first_stage, unsolved, Environment, FailureSite};
@@ -134,7 +134,7 @@ impl Pronto<'_, '_, '_> {
             return Err(Status::NumericalFailure { site, knot: 0 });
         }
         self.reset_duals(sp);
-        let mut policy = SecondOrderPolicy::new(self.s);
+        let mut policy = SecondOrderPolicy::new(self.s, Escalation::Never);
         let stage = Stage {
             last: true,
             tolerance: self.s.tolerance,

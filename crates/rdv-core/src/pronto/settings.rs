@@ -79,7 +79,10 @@ pub struct Settings {
     /// below every margin (solver.md §2).
     pub max_refinements: usize,
     /// The second-order terms the search directions carry when they are
-    /// second-order (solver.md §3); see [`Curvature`].
+    /// second-order (solver.md §3); see [`Curvature`]. Unless it is
+    /// [`Curvature::None`], a stage of a solve whose full steps make slow
+    /// progress (3 in a row, each cutting the decrement by less than half)
+    /// takes [`Curvature::Full`] for the rest of the stage.
     pub second_order: Curvature,
     /// In each stage directions start first-order (Gauss-Newton, about a
     /// tenth of the cost) and switch to `second_order` for the rest of the
