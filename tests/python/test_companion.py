@@ -169,6 +169,7 @@ def test_the_log_is_valid_and_closed_on_sigint(landing: tuple[Emulator, Companio
     assert meta["mavlink"].startswith("udpout:127.0.0.1:")
 
 
+@pytest.mark.xdist_group("companion_go_around")
 def test_lost_telemetry_on_final_goes_around(tmp_path: pathlib.Path) -> None:
     """The UAV's telemetry stops for 1 s once it is below 20 m on its final
     descent (the go-around's safe height is 30 m): `rdv: go-around:
