@@ -32,7 +32,8 @@ const SLOW_RATE: f64 = 0.5;
 pub(super) enum Escalation {
     /// After [`SLOW_STEPS`] slow full steps (a solve's continuation).
     SlowSteps,
-    /// Never: a real-time iteration's cost stays that of its settings.
+    /// Never: a real-time iteration's cost stays that of its settings, and
+    /// `second_order = none` (Gauss-Newton by choice) stays first-order.
     Never,
 }
 
@@ -67,6 +68,11 @@ pub(super) struct SecondOrderPolicy {
 
 impl SecondOrderPolicy {
     pub(super) fn new(s: &Settings, escalation: Escalation) -> Self {
+        // Gauss-Newton by choice stays Gauss-Newton
+        let escalation = match s.second_order {
+            Curvature::None => Escalation::Never,
+            _ => escalation,
+        };
         Self {
             second_order: s.second_order,
             escalation,
@@ -98,9 +104,7 @@ impl SecondOrderPolicy {
 
     /// The curvature of the next direction, at solve iteration `iteration`.
     pub(super) fn curvature(&mut self, iteration: usize) -> Curvature {
-        let slow = self.escalation == Escalation::SlowSteps
-            && self.second_order != Curvature::None
-            && self.slow_steps >= SLOW_STEPS;
+        let slow = self.escalation == Escalation::SlowSteps && self.slow_steps >= SLOW_STEPS;
         let switched = if self.switch == 0 {
             iteration >= self.first_order_iterations
         } else {
