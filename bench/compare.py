@@ -29,11 +29,16 @@ also a correctness check of rdv; a row that does not is flagged.
 
 Then the scaling of rdv's solve time with the number of knots (dt 0.2, 0.1,
 0.05, 0.025 on the straight scenario, k_aggr 0.5) with the fitted exponent.
+It runs in rounds (`--scaling-rounds`, 5), each solving once at every dt,
+so that the machine's drift within a run moves all four alike; the
+exponent is fitted per round and its median and range over the rounds are
+printed, with the exponent of the medians.
 
     python bench/compare.py                   # straight k 0, 0.5, 1 at dt 0.1 and 0.05
     python bench/compare.py --turn90          # and turn90 k 0.5 at dt 0.1 (minutes for IPOPT)
     python bench/compare.py --turn90 --all-k  # turn90 k 0, 0.25, 0.5, 0.75, 1 (hours for IPOPT's mx)
     python bench/compare.py --quick           # straight at dt 0.1 only
+    python bench/compare.py --scaling-only    # the scaling rounds alone
     python bench/compare.py --json out.json
 
 Needs the release `rdv` (cargo build --release) and bench/requirements.txt.
@@ -127,7 +132,13 @@ def main():
     ap.add_argument("--variants", default="mx,sx", help="CasADi variants, comma-separated: mx, sx")
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--repeat", type=int, default=5, help="rdv runs per row (median reported)")
+    ap.add_argument("--scaling-rounds", type=int, default=5,
+                    help="rounds of the scaling, each one solve at every dt")
+    ap.add_argument("--scaling-only", action="store_true", help="the scaling alone, no table rows")
     args = ap.parse_args()
+    if args.repeat < 1 or args.scaling_rounds < 2:
+        sys.exit(f"--repeat must be at least 1 (got {args.repeat}),"
+                 f" --scaling-rounds at least 2 (got {args.scaling_rounds})")
     variants = [] if args.no_casadi else args.variants.split(",")
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown:
@@ -137,6 +148,8 @@ def main():
         rows += [("straight", k, 0.05) for k in (0.0, 0.5, 1.0)]
     if args.turn90:
         rows += [("turn90", k, 0.1) for k in ((0.0, 0.25, 0.5, 0.75, 1.0) if args.all_k else (0.5,))]
+    if args.scaling_only:
+        rows, variants = [], []
     results = []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
@@ -149,63 +162,96 @@ def main():
             results.append(dict(scenario=scenario, kaggr=k, dt=dt, rdv=r, rdv_threads2=r2, casadi=c))
             print(f"  {scenario} k={k} dt={dt}: rdv {r['solve']:.3f} s"
                   + "".join(f", CasADi {v} {c[v]['solve']:.2f} s" for v in variants), file=sys.stderr)
-        scaling = []
-        for dt in (0.2, 0.1, 0.05, 0.025):
-            r = rdv_row(args.rdv, "straight", 0.5, dt, tmp, repeat=args.repeat)
-            scaling.append(dict(dt=dt, **r))
+        scaling = scaling_rounds(args.rdv, tmp, args.scaling_rounds)
 
-    print(f"rdv on 1 thread (the ratios) and on 2 (rdv 2t), median of {args.repeat} runs"
-          " [fastest, slowest]; IPOPT as CasADi runs it, one run per variant; the ratios, cost and"
-          " rendezvous differences and IPOPT's details against the faster variant (IPOPT cores: its"
-          " process's CPU time over its wall-clock time)")
-    print()
-    head = ("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv 2t [s] | rdv its | rdv cost"
-            " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB]")
-    for v in variants:
-        head += f" | IPOPT {v} solve [s] | IPOPT {v} its"
-    if variants:
-        head += (" | faster | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB] | IPOPT cores"
-                 " | ratio solve | ratio 2t | cost diff | T_r diff [s]")
-    print(head + " |")
-    print("|" + "---|" * head.count("|"))
-    for row in results:
-        r, r2 = row["rdv"], row["rdv_threads2"]
-        line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {spread(r)}"
-                f" | {spread(r2)} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
-                f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
+    if results:
+        print(f"rdv on 1 thread (the ratios) and on 2 (rdv 2t), median of {args.repeat} runs"
+              " [fastest, slowest]; IPOPT as CasADi runs it, one run per variant; the ratios, cost and"
+              " rendezvous differences and IPOPT's details against the faster variant (IPOPT cores: its"
+              " process's CPU time over its wall-clock time)")
+        print()
+        head = ("| scenario | k_aggr | dt | knots | rdv solve [s] | rdv 2t [s] | rdv its | rdv cost"
+                " | rdv T_r [s] | rdv worst violation | rdv RSS [MiB]")
         for v in variants:
-            c = row["casadi"][v]
-            line += f" | {c['solve']:.2f} | {c['iterations']}"
+            head += f" | IPOPT {v} solve [s] | IPOPT {v} its"
         if variants:
-            v = min(variants, key=lambda v: row["casadi"][v]["solve"])
-            c = row["casadi"][v]
-            dc = (r["cost"] - c["cost"]) / c["cost"]
-            dtr = (r["rendezvous"] - c["rendezvous"]) if c["rendezvous"] is not None else math.nan
-            flag = "" if abs(dc) <= 0.01 and abs(dtr) <= 0.5 else " (disagree)"
-            line += (f" | {v} | {c['cost']:.4f} | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])}"
-                     f" | {c['rss']:.1f} | {c['cores']:.1f} | {c['solve'] / r['solve']:.0f}x"
-                     f" | {c['solve'] / r2['solve']:.0f}x | {100 * dc:+.3f} %{flag} | {dtr:+.3f}")
-        print(line + " |")
+            head += (" | faster | IPOPT cost | IPOPT T_r [s] | IPOPT worst violation | IPOPT RSS [MiB] | IPOPT cores"
+                     " | ratio solve | ratio 2t | cost diff | T_r diff [s]")
+        print(head + " |")
+        print("|" + "---|" * head.count("|"))
+        for row in results:
+            r, r2 = row["rdv"], row["rdv_threads2"]
+            line = (f"| {row['scenario']} | {row['kaggr']} | {row['dt']} | {r['knots']} | {spread(r)}"
+                    f" | {spread(r2)} | {r['iterations']} | {r['cost']:.4f} | {r['rendezvous']:.3f}"
+                    f" | {fmt_worst(r['worst'])} | {r['rss']:.1f}")
+            for v in variants:
+                c = row["casadi"][v]
+                line += f" | {c['solve']:.2f} | {c['iterations']}"
+            if variants:
+                v = min(variants, key=lambda v: row["casadi"][v]["solve"])
+                c = row["casadi"][v]
+                dc = (r["cost"] - c["cost"]) / c["cost"]
+                dtr = (r["rendezvous"] - c["rendezvous"]) if c["rendezvous"] is not None else math.nan
+                flag = "" if abs(dc) <= 0.01 and abs(dtr) <= 0.5 else " (disagree)"
+                line += (f" | {v} | {c['cost']:.4f} | {c['rendezvous']:.3f} | {fmt_worst(c['worst'])}"
+                         f" | {c['rss']:.1f} | {c['cores']:.1f} | {c['solve'] / r['solve']:.0f}x"
+                         f" | {c['solve'] / r2['solve']:.0f}x | {100 * dc:+.3f} %{flag} | {dtr:+.3f}")
+            print(line + " |")
 
     print()
-    print("rdv scaling (straight, k_aggr 0.5): solve time against knots")
+    print(f"rdv scaling (straight, k_aggr 0.5, 1 thread): solve time against knots,"
+          f" median of {args.scaling_rounds} rounds [fastest, slowest]")
     print()
     print("| dt | knots | iterations | solve [s] | per knot and iteration [us] | workspace [B/knot] | RSS [MiB] |")
     print("|---|---|---|---|---|---|---|")
     for s in scaling:
         per = 1e6 * s["solve"] / (s["knots"] * max(s["iterations"], 1))
-        print(f"| {s['dt']} | {s['knots']} | {s['iterations']} | {s['solve']:.3f} | {per:.2f}"
+        print(f"| {s['dt']} | {s['knots']} | {s['iterations']} | {spread(s)} | {per:.2f}"
               f" | {s['workspace'] // s['knots']} | {s['rss']:.1f} |")
-    xs = [math.log(s["knots"]) for s in scaling]
-    ys = [math.log(s["solve"]) for s in scaling]
-    ws = [math.log(s["solve"] / max(s["iterations"], 1)) for s in scaling]
-    def slope(a, b):
-        ma, mb = sum(a) / len(a), sum(b) / len(b)
-        return sum((p - ma) * (q - mb) for p, q in zip(a, b)) / sum((p - ma) ** 2 for p in a)
-    print(f"fitted exponent: solve time ~ knots^{slope(xs, ys):.2f};"
-          f" time per iteration ~ knots^{slope(xs, ws):.2f}")
+    fit = exponents(scaling)
+    print(f"fitted exponent, solve time ~ knots^e: e = {fit['median']:.2f} (median of the rounds'"
+          f" fits; {fit['min']:.2f} to {fit['max']:.2f}), {fit['of_medians']:.2f} from the medians;"
+          f" time per iteration: {fit['per_iteration']:.2f} from the medians")
     if args.json:
-        Path(args.json).write_text(json.dumps(dict(rows=results, scaling=scaling), indent=1))
+        Path(args.json).write_text(json.dumps(dict(rows=results, scaling=scaling, exponent=fit), indent=1))
+
+
+def scaling_rounds(rdv, tmp, rounds):
+    """Straight k_aggr 0.5 at each dt once a round, `rounds` times: per dt
+    the median solve (and its spread) and every round's solve time, which
+    `exponents` fits per round."""
+    dts = (0.2, 0.1, 0.05, 0.025)
+    runs = {dt: [] for dt in dts}
+    for _ in range(rounds):
+        for dt in dts:
+            runs[dt].append(rdv_row(rdv, "straight", 0.5, dt, tmp))
+    out = []
+    for dt in dts:
+        first = runs[dt][0]
+        if any((r["cost"], r["iterations"]) != (first["cost"], first["iterations"]) for r in runs[dt]):
+            sys.exit(f"straight k=0.5 dt={dt}: rdv runs differ")
+        solves = [r["solve"] for r in runs[dt]]
+        out.append(dict(first, dt=dt, solve=statistics.median(solves), solve_min=min(solves),
+                        solve_max=max(solves), rss=max(r["rss"] for r in runs[dt]), rounds=solves))
+    return out
+
+
+def slope(a, b):
+    """Least-squares slope of b against a."""
+    ma, mb = sum(a) / len(a), sum(b) / len(b)
+    return sum((p - ma) * (q - mb) for p, q in zip(a, b)) / sum((p - ma) ** 2 for p in a)
+
+
+def exponents(scaling):
+    """The exponent of solve time in knots: fitted per round (median, range),
+    from the medians, and of the time per iteration from the medians."""
+    xs = [math.log(s["knots"]) for s in scaling]
+    per_round = [slope(xs, [math.log(s["rounds"][i]) for s in scaling])
+                 for i in range(len(scaling[0]["rounds"]))]
+    return dict(median=statistics.median(per_round), min=min(per_round), max=max(per_round),
+                rounds=per_round, of_medians=slope(xs, [math.log(s["solve"]) for s in scaling]),
+                per_iteration=slope(xs, [math.log(s["solve"] / max(s["iterations"], 1))
+                                         for s in scaling]))
 
 
 if __name__ == "__main__":
