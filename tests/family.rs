@@ -105,3 +105,26 @@ fn a_curved_road_converges_from_the_projected_desired_curve() {
     let (_, straight) = case_53(InitialTrajectory::Straight);
     assert!(straight > projected, "{straight} against {projected}");
 }
+
+#[test]
+fn a_last_stage_stall_at_a_saddle_steps_off_it_and_converges() {
+    // case 15 (a 66 s zero-thrust glide): its last stage's Gauss-Newton
+    // direction finds no decrease after 17 iterations, where the
+    // full-curvature sweep is not positive definite; a step along the
+    // negative curvature there takes it on to the optimum (docs/envelope.md
+    // "What the stalls are": 42 iterations at 117.584645 on 2026-12-25,
+    // against a stall at 117.830130)
+    let mut c = case(SEED, 15, 0.1).unwrap();
+    c.file.solver.max_time_s = None;
+    c.file.solver.max_iterations = 100;
+    let o = run(c).unwrap();
+    let sol = o.solution.unwrap();
+    let out = &sol.outcome;
+    assert_eq!(out.status, Status::Converged, "{out:?}");
+    assert!(out.iterations <= 50, "{} iterations", out.iterations);
+    assert!(
+        (out.cost - 117.584645).abs() < 1e-6 * 117.6,
+        "cost {}",
+        out.cost
+    );
+}

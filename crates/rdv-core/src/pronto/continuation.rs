@@ -119,6 +119,12 @@ impl SecondOrderPolicy {
         }
     }
 
+    /// Whether this is a solve's continuation (not a real-time iteration,
+    /// whose steps stay those it asked for).
+    pub(super) fn escalates(&self) -> bool {
+        self.escalation == Escalation::SlowSteps
+    }
+
     /// The barrier curvature of the next direction.
     pub(super) fn barrier(&self) -> BarrierCurvature {
         self.barrier
@@ -278,7 +284,14 @@ impl Pronto<'_, '_, '_> {
         let accepted = self.line_search(sp, value.merit, dh);
         self.timing.line_search += self.elapsed() - t_direction;
         let Some((gamma, trial)) = accepted else {
-            // no decrease left at round-off level
+            // no decrease left at round-off level: in a solve's last
+            // optimisation stage, perhaps a saddle to step off
+            let solve = self.phase == SolverPhase::Optimisation && policy.escalates();
+            if stage.last && solve {
+                if let Some(it) = self.negative_curvature_step(sp, value) {
+                    return Ok(it);
+                }
+            }
             return if stage.last {
                 Err(Status::Stalled)
             } else {
@@ -301,7 +314,7 @@ impl Pronto<'_, '_, '_> {
 
     /// Logs an accepted iteration (in the workspace's log while it has
     /// room, and to the environment) and counts it.
-    fn record(
+    pub(super) fn record(
         &mut self,
         sp: &StageParams,
         value: &Value,

@@ -6,6 +6,7 @@
 
 use super::continuation::SecondOrderPolicy;
 use super::duals::BarrierCurvature;
+use super::negative_curvature::NegativeCurvature;
 use super::riccati::{riccati_step, CostToGo, Regulator};
 use super::settings::Curvature;
 use super::status::{FailureSite, Status};
@@ -109,6 +110,8 @@ struct Sweep<'a> {
     pv: State,
     lambda: State,
     failure: Option<Direction>,
+    /// Where the sweep lost positive definiteness.
+    negative: Option<NegativeCurvature>,
     /// The last knot swept: a caller's environment that ends the sweep
     /// early is a failure, not a direction.
     swept: usize,
@@ -146,6 +149,15 @@ impl Sweep<'_> {
             w.w_uu += hf.fixed_view::<NU, NU>(NX, NX);
         }
         let Some((k_lq, k_ff)) = riccati_step(&kn.lin, &w, &mut self.pm, &mut self.pv) else {
+            // the cost-to-go is left as it was: Q_uu and q_u again, for a
+            // step along negative curvature
+            let b = &kn.lin.b;
+            let bt_p = b.transpose() * self.pm;
+            self.negative = Some(NegativeCurvature {
+                knot: k,
+                quu: w.w_uu + bt_p * b,
+                qu: w.grad_u + b.transpose() * self.pv,
+            });
             self.failure = Some(Direction::NotPositiveDefinite);
             return self.jacobians;
         };
@@ -288,6 +300,7 @@ impl Pronto<'_, '_, '_> {
             pv: State::zeros(),
             lambda: State::zeros(),
             failure: None,
+            negative: None,
             swept: n + 1,
         };
         let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
@@ -295,6 +308,7 @@ impl Pronto<'_, '_, '_> {
             .for_each_knot(knots, &|k, kn| models.work(k, kn, &bad), &mut |k, kn| {
                 sweep.step(k, kn)
             });
+        self.negative = sweep.negative;
         if bad.load(Ordering::Relaxed) {
             return Direction::Linearisation(self.first_bad_jacobian());
         }
