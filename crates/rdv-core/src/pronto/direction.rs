@@ -25,8 +25,8 @@ pub(super) enum Direction {
         /// `Dh zeta`: minus the Newton decrement.
         dh: f64,
     },
-    /// `R_uu + B^T P B` was not positive definite somewhere.
-    NotPositiveDefinite,
+    /// `R_uu + B^T P B` was not positive definite: where the sweep met it.
+    NotPositiveDefinite(NegativeCurvature),
     /// A non-finite cost-to-go at this knot.
     Failed(usize),
     /// The dynamics' Jacobians or the regulator failed at this knot.
@@ -110,8 +110,6 @@ struct Sweep<'a> {
     pv: State,
     lambda: State,
     failure: Option<Direction>,
-    /// Where the sweep lost positive definiteness.
-    negative: Option<NegativeCurvature>,
     /// The last knot swept: a caller's environment that ends the sweep
     /// early is a failure, not a direction.
     swept: usize,
@@ -148,18 +146,13 @@ impl Sweep<'_> {
             w.w_ux += hf.fixed_view::<NU, NX>(NX, 0);
             w.w_uu += hf.fixed_view::<NU, NU>(NX, NX);
         }
-        let Some((k_lq, k_ff)) = riccati_step(&kn.lin, &w, &mut self.pm, &mut self.pv) else {
-            // the cost-to-go is left as it was: Q_uu and q_u again, for a
-            // step along negative curvature
-            let b = &kn.lin.b;
-            let bt_p = b.transpose() * self.pm;
-            self.negative = Some(NegativeCurvature {
-                knot: k,
-                quu: w.w_uu + bt_p * b,
-                qu: w.grad_u + b.transpose() * self.pv,
-            });
-            self.failure = Some(Direction::NotPositiveDefinite);
-            return self.jacobians;
+        let (k_lq, k_ff) = match riccati_step(&kn.lin, &w, &mut self.pm, &mut self.pv) {
+            Ok(gains) => gains,
+            Err((quu, qu)) => {
+                let nc = NegativeCurvature { knot: k, quu, qu };
+                self.failure = Some(Direction::NotPositiveDefinite(nc));
+                return self.jacobians;
+            }
         };
         // closed-loop costate of the projection (solver.md §3), which only
         // the RK4 Hessian term weights: (A - B K)^T lambda + gx - K^T gu
@@ -246,7 +239,9 @@ impl Pronto<'_, '_, '_> {
         let barrier = policy.barrier();
         let mut dir = self.direction(sp, curvature, barrier);
         let uphill = matches!(dir, Direction::Found { dh } if dh >= 0.0);
-        if curvature != Curvature::None && (uphill || dir == Direction::NotPositiveDefinite) {
+        if curvature != Curvature::None
+            && (uphill || matches!(dir, Direction::NotPositiveDefinite(_)))
+        {
             curvature = Curvature::None;
             policy.fell_back();
             dir = self.direction(sp, curvature, barrier);
@@ -254,7 +249,7 @@ impl Pronto<'_, '_, '_> {
         let failure = |site, knot| Status::NumericalFailure { site, knot };
         match dir {
             Direction::Found { dh } => Ok((dh, curvature)),
-            Direction::NotPositiveDefinite => Err(failure(FailureSite::Direction, 0)),
+            Direction::NotPositiveDefinite(_) => Err(failure(FailureSite::Direction, 0)),
             Direction::Failed(k) => Err(failure(FailureSite::Direction, k)),
             Direction::Linearisation(k) => Err(failure(FailureSite::Linearisation, k)),
         }
@@ -300,7 +295,6 @@ impl Pronto<'_, '_, '_> {
             pv: State::zeros(),
             lambda: State::zeros(),
             failure: None,
-            negative: None,
             swept: n + 1,
         };
         let knots = self.knots.get_mut(..=n).unwrap_or(&mut []);
@@ -308,7 +302,6 @@ impl Pronto<'_, '_, '_> {
             .for_each_knot(knots, &|k, kn| models.work(k, kn, &bad), &mut |k, kn| {
                 sweep.step(k, kn)
             });
-        self.negative = sweep.negative;
         if bad.load(Ordering::Relaxed) {
             return Direction::Linearisation(self.first_bad_jacobian());
         }

@@ -83,8 +83,6 @@ struct Pronto<'p, 'w, 'e> {
     /// right after an evaluation of it (a real-time iteration's end), so
     /// that [`Pronto::finish`] need not evaluate it again.
     last_value: Option<Value>,
-    /// Where the last full-curvature sweep lost positive definiteness.
-    negative: Option<negative_curvature::NegativeCurvature>,
     /// Steps along negative curvature taken this solve.
     negative_steps: usize,
 }
@@ -140,7 +138,6 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
             timing: Timing::default(),
             linearised: None,
             regulator: None,
-            negative: None,
             negative_steps: 0,
             window_end: None,
             last_value: None,

@@ -1,4 +1,4 @@
-//! A step along negative curvature (solver.md §3): where the last stage's
+//! A step along negative curvature (solver.md §5): where the last stage's
 //! line search finds no decrease, the full-curvature sweep is tried; if it
 //! loses positive definiteness at a knot, the trajectory is a saddle of
 //! the stage's model (the family's weaving descents, docs/envelope.md),
@@ -27,7 +27,7 @@ const LARGEST_LENGTH: f64 = 1e3;
 
 /// Where a full-curvature sweep lost positive definiteness: the knot, its
 /// `Q_uu = R_uu + B^T P B` and `q_u = r_u + B^T p` (solver.md §3).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct NegativeCurvature {
     pub(super) knot: usize,
     pub(super) quu: SMatrix<f64, NU, NU>,
@@ -70,12 +70,11 @@ impl Pronto<'_, '_, '_> {
             return None;
         }
         let decrement = self.decrement;
-        if self.direction(sp, Curvature::Full, BarrierCurvature::Primal)
-            != Direction::NotPositiveDefinite
-        {
+        let Direction::NotPositiveDefinite(nc) =
+            self.direction(sp, Curvature::Full, BarrierCurvature::Primal)
+        else {
             return None;
-        }
-        let nc = self.negative.take()?;
+        };
         let v = descent_eigenvector(&nc)?;
         self.set_negative_direction(nc.knot, &v);
         let length = self.best_length(sp, value.merit)?;

@@ -54,15 +54,18 @@ impl Regulator {
 /// One step of the backward Riccati sweep of the search direction
 /// (solver.md §3) through a knot with dynamics `lin` and cost model `w`: the
 /// cost-to-go `(pm, pv)` (Hessian, gradient) of the next knot becomes this
-/// knot's; returns the feedback and feedforward gains, or `None` where
-/// `R_uu + B^T P B` is not positive definite.
+/// knot's; returns the feedback and feedforward gains, or, where `Q_uu =
+/// R_uu + B^T P B` is not positive definite, `Q_uu` and `q_u` (the
+/// cost-to-go left as it was).
+// the core has no heap to box into, and the gains returned are larger still
+#[allow(clippy::result_large_err)]
 #[inline(always)]
 pub(super) fn riccati_step(
     lin: &Linearisation,
     w: &CostModel,
     pm: &mut JacX,
     pv: &mut State,
-) -> Option<(Gain, Input)> {
+) -> Result<(Gain, Input), (SMatrix<f64, NU, NU>, Input)> {
     let (a, b) = (&lin.a, &lin.b);
     let bt_p = b.transpose() * *pm;
     let quu = w.w_uu + bt_p * b;
@@ -71,13 +74,16 @@ pub(super) fn riccati_step(
     let qx = w.grad_x + a.transpose() * *pv;
     let qu = w.grad_u + b.transpose() * *pv;
     // the inverse from the Cholesky factor: one inverse serves both gains
-    let inv = quu.cholesky()?.inverse();
+    let Some(chol) = quu.cholesky() else {
+        return Err((quu, qu));
+    };
+    let inv = chol.inverse();
     let k_lq = inv * qux;
     let k_ff = inv * qu;
     let p_next = qxx - qux.transpose() * k_lq;
     *pm = 0.5 * (p_next + p_next.transpose());
     *pv = qx - qux.transpose() * k_ff;
-    Some((k_lq, k_ff))
+    Ok((k_lq, k_ff))
 }
 
 /// The merit beyond a window's end as the stored plan's last search

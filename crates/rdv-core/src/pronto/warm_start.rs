@@ -149,7 +149,7 @@ impl Pronto<'_, '_, '_> {
         let mut pm = last.model.w_xx;
         let mut pv = last.model.grad_x;
         for kn in self.knots.get(from..n)?.iter().rev() {
-            riccati_step(&kn.lin, &kn.model, &mut pm, &mut pv)?;
+            riccati_step(&kn.lin, &kn.model, &mut pm, &mut pv).ok()?;
         }
         let at = self.knots.get(from)?.step.dx;
         (finite(&pm) && finite(&pv) && finite(&at)).then_some(CostToGo {
