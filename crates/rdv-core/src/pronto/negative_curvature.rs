@@ -37,7 +37,7 @@ pub(super) struct NegativeCurvature {
 /// The unit eigenvector of the symmetric `quu`'s lowest eigenvalue, if that
 /// eigenvalue is negative, turned so that `qu` does not point up it;
 /// `None` for a non-finite matrix or an eigen-solve that does not converge
-/// in a bounded number of sweeps.
+/// in a bounded number of iterations.
 pub(super) fn descent_eigenvector(nc: &NegativeCurvature) -> Option<Input> {
     if !nc.quu.iter().chain(nc.qu.iter()).all(|v| v.is_finite()) {
         return None;
