@@ -399,8 +399,9 @@ impl Problem {
         duals: Option<&[f64; NC]>,
         gauss_newton: bool,
     ) -> ([f64; NXU], HessXU) {
-        let (g, h) = self.tracking_derivatives(kind, x, u, xd, ud, b.tracking_scale);
-        self.with_barrier_derivatives(kind, x, u, b, rel, duals, gauss_newton, g, h)
+        let (mut g, mut h) = self.tracking_derivatives(kind, x, u, xd, ud, b.tracking_scale);
+        self.add_barrier_derivatives(kind, x, u, b, rel, duals, gauss_newton, &mut g, &mut h);
+        (g, h)
     }
 
     /// The tracking part of [`Self::cost_derivatives`], times `tracking_scale`:
@@ -440,10 +441,10 @@ impl Problem {
 
     /// Adds the barrier's gradient and Hessian at `(x, u)` (options as in
     /// [`Self::cost_derivatives`]) to `g` and to the upper triangle of `h`,
-    /// and returns them with `h` made symmetric from its upper triangle:
-    /// [`Self::cost_derivatives`] starts from the tracking terms, a window's
-    /// end from a model of the cost beyond it.
-    pub fn with_barrier_derivatives(
+    /// then makes `h` symmetric from its upper triangle, in place (no copy
+    /// of the 13 x 13 Hessian): [`Self::cost_derivatives`] starts from the
+    /// tracking terms, a window's end from a model of the cost beyond it.
+    pub fn add_barrier_derivatives(
         &self,
         kind: KnotKind,
         x: &State,
@@ -452,9 +453,9 @@ impl Problem {
         rel: &Relaxation,
         duals: Option<&[f64; NC]>,
         gauss_newton: bool,
-        mut g: [f64; NXU],
-        mut h: HessXU,
-    ) -> ([f64; NXU], HessXU) {
+        g: &mut [f64; NXU],
+        h: &mut HessXU,
+    ) {
         // barrier: dt (beta' grad z + beta'' grad z grad z^T + beta' hess z);
         // first-order duals give the first two terms, compressed: each
         // coordinate seeds its colour's direction
@@ -509,7 +510,6 @@ impl Problem {
                 h[(r, c)] = h[(c, r)];
             }
         }
-        (g, h)
     }
 }
 

@@ -110,24 +110,33 @@ const NONLINEAR: [usize; 9] = [
 ];
 const NL: usize = NONLINEAR.len();
 
-/// `f(y)` at a stacked `y = (x, u)`, its Jacobian over all of `y`, and the
-/// Hessian of each component over the [`NONLINEAR`] coordinates.
+/// The upper triangle of a symmetric `NL x NL` matrix, row by row.
+const NP: usize = NL * (NL + 1) / 2;
+type Packed = [f64; NP];
+
+/// `f(y)` at a stacked `y = (x, u)` and its Jacobian over all of `y`;
+/// each component's Hessian over the [`NONLINEAR`] coordinates goes into
+/// `hess`, packed ([`Packed`]: the step stores four stages of them).
 fn f_second_order(
     model: &Model,
     y: &[f64; NXU],
-) -> ([f64; NX], SMatrix<f64, NX, NXU>, [[[f64; NL]; NL]; NX]) {
+    hess: &mut [Packed; NX],
+) -> ([f64; NX], SMatrix<f64, NX, NXU>) {
     let (xs, us) = seed_coordinates(y, &NONLINEAR);
     let f = model.error_dynamics(&xs, &us);
     let mut val = [0.0; NX];
     let mut jac = SMatrix::<f64, NX, NXU>::zeros();
-    let mut hess = [[[0.0; NL]; NL]; NX];
-    for (i, fi) in f.iter().enumerate() {
+    for ((i, fi), hi) in f.iter().enumerate().zip(hess.iter_mut()) {
         val[i] = fi.v;
         for (m, &idx) in NONLINEAR.iter().enumerate() {
             jac[(i, idx)] = fi.g[m];
-            for c in 0..NL {
-                hess[i][m][c] = fi.hess(m, c);
-            }
+        }
+        let upper =
+            fi.h.iter()
+                .enumerate()
+                .flat_map(|(r, row)| row.iter().skip(r));
+        for (p, h) in hi.iter_mut().zip(upper) {
+            *p = *h;
         }
     }
     // the linear inputs (model.md §4): de_v/dt = (u1 - D)/m - g sin(gamma) - u4,
@@ -136,7 +145,30 @@ fn f_second_order(
     jac[(state::EPHI, NX + input::ROLL_RATE)] = 1.0;
     jac[(state::EV, NX + input::ACCEL)] = -1.0;
     jac[(state::VG, NX + input::ACCEL)] = 1.0;
-    (val, jac, hess)
+    (val, jac)
+}
+
+/// `M = sum_j w_j d2f_j/dy_nl^2` over the [`NONLINEAR`] coordinates, from
+/// the components' packed Hessians.
+fn weighted_stage_hessian(hess: &[Packed; NX], w: &State) -> SMatrix<f64, NL, NL> {
+    let mut acc = [0.0; NP];
+    for (hj, wj) in hess.iter().zip(w.iter()) {
+        if *wj != 0.0 {
+            for (a, h) in acc.iter_mut().zip(hj) {
+                *a += wj * h;
+            }
+        }
+    }
+    let mut m = SMatrix::<f64, NL, NL>::zeros();
+    let mut packed = acc.iter();
+    for r in 0..NL {
+        for col in r..NL {
+            let v = packed.next().copied().unwrap_or(0.0);
+            m[(r, col)] = v;
+            m[(col, r)] = v;
+        }
+    }
+    m
 }
 
 /// `F(x, u)`, its Jacobians, and the costate-weighted Hessian
@@ -161,14 +193,18 @@ pub fn step_hessian(
     let b = [dt / 6.0, dt / 3.0, dt / 3.0, dt / 6.0];
     let mut s_mats = [HessXU::identity(); 4];
     let mut jacs = [Jac::zeros(); 4];
-    let mut hessians = [[[[0.0; NL]; NL]; NX]; 4];
+    let mut hessians = [[[0.0; NP]; NX]; 4];
     let mut f_acc = State::zeros();
     let mut d_acc = Jac::zeros();
     let mut k_prev = [0.0; NX];
     let mut dk_prev = Jac::zeros();
-    for i in 0..4 {
+    for (i, ((s_mat, jac), hess)) in s_mats
+        .iter_mut()
+        .zip(&mut jacs)
+        .zip(&mut hessians)
+        .enumerate()
+    {
         let mut si = y;
-        let mut s_mat = HessXU::identity();
         if i > 0 {
             for r in 0..NX {
                 si[r] += c[i] * k_prev[r];
@@ -177,15 +213,13 @@ pub fn step_hessian(
                 }
             }
         }
-        let (k, jac, hess) = f_second_order(model, &si);
-        let dk = jac * s_mat;
+        let (k, j) = f_second_order(model, &si, hess);
+        let dk = j * *s_mat;
         for r in 0..NX {
             f_acc[r] += b[i] * k[r];
         }
         d_acc += dk * b[i];
-        s_mats[i] = s_mat;
-        jacs[i] = jac;
-        hessians[i] = hess;
+        *jac = j;
         k_prev = k;
         dk_prev = dk;
     }
@@ -202,21 +236,12 @@ pub fn step_hessian(
         weights[i] = w;
     }
     let mut h = HessXU::zeros();
-    for i in 0..4 {
-        let mut m = SMatrix::<f64, NL, NL>::zeros();
-        for (j, wj) in weights[i].iter().enumerate() {
-            if *wj != 0.0 {
-                for r in 0..NL {
-                    for col in 0..NL {
-                        m[(r, col)] += wj * hessians[i][j][r][col];
-                    }
-                }
-            }
-        }
+    for ((s_mat, hess), w) in s_mats.iter().zip(&hessians).zip(&weights) {
+        let m = weighted_stage_hessian(hess, w);
         // rows of S_i at the nonlinear coordinates
         let mut s_nl = SMatrix::<f64, NL, NXU>::zeros();
         for (r, &idx) in NONLINEAR.iter().enumerate() {
-            s_nl.set_row(r, &s_mats[i].row(idx));
+            s_nl.set_row(r, &s_mat.row(idx));
         }
         h += s_nl.transpose() * m * s_nl;
     }

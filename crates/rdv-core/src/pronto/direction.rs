@@ -77,8 +77,10 @@ impl KnotModels<'_> {
         let x = &kn.plan.x;
         let (g, h) = match self.window_end.filter(|_| kind == KnotKind::Terminal) {
             Some(v) => {
-                let (g, h) = v.derivatives(x, sp.tracking_scale);
-                p.with_barrier_derivatives(kind, x, &u, sp, &b.rel, duals, self.first_order, g, h)
+                let (mut g, mut h) = v.derivatives(x, sp.tracking_scale);
+                let fo = self.first_order;
+                p.add_barrier_derivatives(kind, x, &u, sp, &b.rel, duals, fo, &mut g, &mut h);
+                (g, h)
             }
             None => {
                 let d = &kn.desired;
