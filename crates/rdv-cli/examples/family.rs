@@ -11,6 +11,13 @@
 //! `--initial straight|projected` chooses the initial trajectory
 //! (`solver.initial`; default `projected`).
 //!
+//! `--max-time S` sets each solve's wall-clock budget (`solver.max_time_s`,
+//! default 10 s; `none` for no limit), `--max-iter N` its iteration budget
+//! (`solver.max_iterations`, default the settings' 3000). With `--max-time
+//! none` every status is the same on any machine and any `--jobs`: a
+//! comparison of two builds then measures the solver, not the machine's
+//! speed that hour.
+//!
 //!     cargo run --release -p rdv-cli --example family -- --seed 22 --cases 500 --jobs 2
 
 use rdv_cli::family::{case, run, Finding, Outcome};
@@ -30,6 +37,9 @@ struct Args {
     check_only: bool,
     print: Option<u64>,
     initial: InitialTrajectory,
+    /// `None`: the family's own budget (10 s); `Some(None)`: no limit.
+    max_time: Option<Option<f64>>,
+    max_iter: Option<usize>,
 }
 
 fn parse() -> Result<Args, String> {
@@ -42,6 +52,8 @@ fn parse() -> Result<Args, String> {
         check_only: false,
         print: None,
         initial: InitialTrajectory::default(),
+        max_time: None,
+        max_iter: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -58,6 +70,23 @@ fn parse() -> Result<Args, String> {
             "--dt" => a.dt = value.parse().map_err(|e| bad(&e))?,
             "--csv" => a.csv = Some(value),
             "--print" => a.print = Some(value.parse().map_err(|e| bad(&e))?),
+            "--max-time" if value == "none" => a.max_time = Some(None),
+            "--max-time" => {
+                let t: f64 = value.parse().map_err(|e| bad(&e))?;
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(format!(
+                        "{flag} {value}: a positive number of seconds or none"
+                    ));
+                }
+                a.max_time = Some(Some(t));
+            }
+            "--max-iter" => {
+                let n: usize = value.parse().map_err(|e| bad(&e))?;
+                if n == 0 {
+                    return Err(format!("{flag} {value}: at least 1"));
+                }
+                a.max_iter = Some(n);
+            }
             // the scenario files' names for it (`solver.initial`)
             "--initial" => {
                 let text =
@@ -192,6 +221,12 @@ fn main() {
                 let o = case(a.seed, i, a.dt)
                     .map(|mut c| {
                         c.file.solver.initial = a.initial;
+                        if let Some(t) = a.max_time {
+                            c.file.solver.max_time_s = t;
+                        }
+                        if let Some(n) = a.max_iter {
+                            c.file.solver.max_iterations = n;
+                        }
                         c
                     })
                     .and_then(run);
@@ -266,8 +301,16 @@ fn table(a: &Args, results: &[Outcome]) {
     }
     times.sort_by(f64::total_cmp);
     let refused = results.len() - solved;
+    let budget = match a.max_time {
+        None => "10 s".to_string(),
+        Some(None) => "no time limit".to_string(),
+        Some(Some(t)) => format!("{t} s"),
+    };
+    let iterations = a
+        .max_iter
+        .map_or(String::new(), |n| format!(", {n} iterations"));
     println!(
-        "family seed {}, {} cases, dt = {} s, one thread a solve, {} jobs",
+        "family seed {}, {} cases, dt = {} s, one thread a solve, {} jobs, budget {budget}{iterations}",
         a.seed,
         results.len(),
         a.dt,
