@@ -20,7 +20,7 @@
 //!
 //!     cargo run --release -p rdv-cli --example family -- --seed 22 --cases 500 --jobs 2
 
-use rdv_cli::family::{case, run, Finding, Outcome};
+use rdv_cli::family::{case, run, Finding, Outcome, BUDGET_S};
 use rdv_cli::scenario_file::InitialTrajectory;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -37,8 +37,8 @@ struct Args {
     check_only: bool,
     print: Option<u64>,
     initial: InitialTrajectory,
-    /// `None`: the family's own budget (10 s); `Some(None)`: no limit.
-    max_time: Option<Option<f64>>,
+    /// Each solve's wall-clock budget \[s\]; `None`: no limit.
+    max_time: Option<f64>,
     max_iter: Option<usize>,
 }
 
@@ -52,7 +52,7 @@ fn parse() -> Result<Args, String> {
         check_only: false,
         print: None,
         initial: InitialTrajectory::default(),
-        max_time: None,
+        max_time: Some(BUDGET_S),
         max_iter: None,
     };
     let mut it = std::env::args().skip(1);
@@ -70,7 +70,7 @@ fn parse() -> Result<Args, String> {
             "--dt" => a.dt = value.parse().map_err(|e| bad(&e))?,
             "--csv" => a.csv = Some(value),
             "--print" => a.print = Some(value.parse().map_err(|e| bad(&e))?),
-            "--max-time" if value == "none" => a.max_time = Some(None),
+            "--max-time" if value == "none" => a.max_time = None,
             "--max-time" => {
                 let t: f64 = value.parse().map_err(|e| bad(&e))?;
                 if !(t.is_finite() && t > 0.0) {
@@ -78,7 +78,7 @@ fn parse() -> Result<Args, String> {
                         "{flag} {value}: a positive number of seconds or none"
                     ));
                 }
-                a.max_time = Some(Some(t));
+                a.max_time = Some(t);
             }
             "--max-iter" => {
                 let n: usize = value.parse().map_err(|e| bad(&e))?;
@@ -221,9 +221,7 @@ fn main() {
                 let o = case(a.seed, i, a.dt)
                     .map(|mut c| {
                         c.file.solver.initial = a.initial;
-                        if let Some(t) = a.max_time {
-                            c.file.solver.max_time_s = t;
-                        }
+                        c.file.solver.max_time_s = a.max_time;
                         if let Some(n) = a.max_iter {
                             c.file.solver.max_iterations = n;
                         }
@@ -301,11 +299,9 @@ fn table(a: &Args, results: &[Outcome]) {
     }
     times.sort_by(f64::total_cmp);
     let refused = results.len() - solved;
-    let budget = match a.max_time {
-        None => "10 s".to_string(),
-        Some(None) => "no time limit".to_string(),
-        Some(Some(t)) => format!("{t} s"),
-    };
+    let budget = a
+        .max_time
+        .map_or("no time limit".to_string(), |t| format!("{t} s"));
     let iterations = a
         .max_iter
         .map_or(String::new(), |n| format!(", {n} iterations"));

@@ -130,6 +130,9 @@ fn road_segments(rng: &mut ChaCha8Rng, road: Road, v: f64, a_max: f64) -> Vec<Se
     segs
 }
 
+/// Each case's wall-clock budget \[s\] (`solver.max_time_s`, docs/envelope.md).
+pub const BUDGET_S: f64 = 10.0;
+
 /// Case `index` of the family of seed `seed`, at time step `dt` \[s\]:
 /// the built-in straight scenario with every dispersed key drawn.
 pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
@@ -193,7 +196,7 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
         .fold(f64::INFINITY, f64::min);
     f.ugv.curvature_transition_m = transition.min(shortest);
     f.grid.dt_s = dt;
-    f.solver.max_time_s = Some(10.0);
+    f.solver.max_time_s = Some(BUDGET_S);
     // touch down at 1.15 v_min of airspeed along the road's course at the
     // predicted rendezvous (model.md §9's v_f, in this wind)
     let va_f = 1.15 * f.limits.airspeed_min_m_s;
