@@ -110,3 +110,24 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_glide_airspeed_key_defaults_to_v_max_and_is_checked_against_the_limits() {
+    let mut f = ScenarioFile::parse(STRAIGHT_TOML, "test").unwrap();
+    assert_eq!(f.manoeuvre.glide_airspeed_m_s, None);
+    let (sc, _) = f.to_core().unwrap();
+    assert_eq!(sc.glide_airspeed, f.limits.airspeed_max_m_s);
+    f.manoeuvre.glide_airspeed_m_s = Some(13.8);
+    let text = f.to_toml();
+    assert!(text.contains("glide_airspeed_m_s = 13.8"), "{text}");
+    let back = ScenarioFile::parse(&text, "again").unwrap();
+    assert_eq!(back.to_core().unwrap().0.glide_airspeed, 13.8);
+    for bad in [25.0, 5.0, f64::NAN] {
+        f.manoeuvre.glide_airspeed_m_s = Some(bad);
+        let e = f.to_core().unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let msg = e.to_string();
+        assert!(msg.contains("manoeuvre.glide_airspeed_m_s"), "{msg}");
+        assert!(msg.contains("airspeed_max"), "{msg}");
+    }
+}

@@ -143,6 +143,7 @@ const KEYS: &[(&str, (&str, f64))] = &[
     ("s_f", ("manoeuvre.descent_distance_max_m", 1.0)),
     ("v0", ("manoeuvre.cruise_speed_m_s", 1.0)),
     ("v_f", ("manoeuvre.final_speed_m_s", 1.0)),
+    ("glide_airspeed", ("manoeuvre.glide_airspeed_m_s", 1.0)),
     ("dt", ("grid.dt_s", 1.0)),
     ("t_tail", ("grid.tail_s", 1.0)),
     ("horizon", ("grid.horizon_s", 1.0)),

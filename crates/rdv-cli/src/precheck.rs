@@ -92,7 +92,7 @@ fn describe_flight(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
             c.fix[0]
         ),
         CheckKind::DescentInWind => format!(
-            "the desired descent at {:.2} deg is steeper than the zero-thrust glide of {:.2} deg at {:.1} m/s of airspeed in this wind: the UAV cannot descend as planned but by shedding energy in turns, and the plan lags the desired curve or weaves (a lower k_aggr, a longer manoeuvre.descent_distance_max_m or a headwind would help)",
+            "the desired descent at {:.2} deg is steeper than the zero-thrust glide of {:.2} deg at {:.1} m/s of airspeed in this wind: the UAV cannot descend as planned but by shedding energy in turns, and the plan lags the desired curve or weaves (a lower k_aggr, a longer manoeuvre.descent_distance_max_m, manoeuvre.glide_airspeed_m_s nearer the approach airspeed, or a headwind would help)",
             v * DEG,
             lo * DEG,
             c.fix[0]

@@ -250,6 +250,10 @@ pub struct ManoeuvreSection {
     pub descent_distance_max_m: f64,
     pub cruise_speed_m_s: f64,
     pub final_speed_m_s: f64,
+    /// The airspeed whose zero-thrust glide is `k_aggr = 1`'s descent
+    /// (default: `limits.airspeed_max_m_s`, model.md §7).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub glide_airspeed_m_s: Option<f64>,
 }
 
 /// `[grid]`: give exactly one of `tail_s` or `horizon_s`.
@@ -428,6 +432,10 @@ impl ScenarioFile {
             s_f: self.manoeuvre.descent_distance_max_m,
             v0: self.manoeuvre.cruise_speed_m_s,
             v_f: self.manoeuvre.final_speed_m_s,
+            glide_airspeed: self
+                .manoeuvre
+                .glide_airspeed_m_s
+                .unwrap_or(self.limits.airspeed_max_m_s),
             dt: self.grid.dt_s,
             horizon: self.grid.horizon()?,
             weights: self.weights.to_core(),

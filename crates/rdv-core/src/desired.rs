@@ -39,8 +39,9 @@ pub struct DescentSpec {
     pub v_f: f64,
     /// Manoeuvre start time `t_m` \[s\].
     pub t_m: f64,
-    /// Maximum airspeed `v_max` \[m/s\], for `gamma_1`.
-    pub airspeed_max: f64,
+    /// Airspeed of the steepest glide `gamma_1` \[m/s\]: `v_max` in
+    /// model.md §7 ([`Scenario::glide_airspeed`](crate::scenario::Scenario::glide_airspeed)).
+    pub glide_airspeed: f64,
 }
 
 /// The descent that the aggressiveness index selects (model.md §7).
@@ -50,7 +51,8 @@ pub struct Descent {
     pub spec: DescentSpec,
     /// `gamma_0 = asin(z0 / s_f)` \[rad\] (`k_aggr = 0`).
     pub gamma_0: f64,
-    /// `gamma_1` \[rad\], steepest trimmed glide at `v_max` (`k_aggr = 1`).
+    /// `gamma_1` \[rad\], the zero-thrust glide at the glide airspeed
+    /// (`v_max` in model.md §7; `k_aggr = 1`).
     pub gamma_1: f64,
     /// Desired flight path angle `gamma_d` \[rad\].
     pub gamma_d: f64,
@@ -66,7 +68,7 @@ impl Descent {
     /// Builds the descent for `spec` with the UAV `uav` (model.md §7).
     pub fn new(uav: &Uav, spec: DescentSpec) -> Self {
         let gamma_0 = libm::asin(spec.z0 / spec.s_f);
-        let gamma_1 = glide_angle(uav, spec.airspeed_max);
+        let gamma_1 = glide_angle(uav, spec.glide_airspeed);
         let gamma_d = spec.k_aggr * gamma_1 + (1.0 - spec.k_aggr) * gamma_0;
         let s_r = spec.z0 / libm::sin(gamma_d);
         let dv = spec.v_f - spec.v0;

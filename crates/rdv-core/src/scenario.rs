@@ -75,6 +75,11 @@ pub struct Scenario {
     pub v0: f64,
     /// Touch-down speed `v_f` \[m/s\].
     pub v_f: f64,
+    /// Airspeed whose zero-thrust glide is the steepest desired descent
+    /// `gamma_1` (`k_aggr = 1`) \[m/s\]: model.md §7 takes `v_max`; the
+    /// approach airspeed gives a descent the model flies straight at the
+    /// desired curve's speeds (docs/envelope.md).
+    pub glide_airspeed: f64,
     /// Time step `dt` \[s\].
     pub dt: f64,
     /// Horizon rule.
@@ -113,7 +118,7 @@ impl Scenario {
                 v0: self.v0,
                 v_f: self.v_f,
                 t_m: self.t_m,
-                airspeed_max: self.limits.airspeed_max,
+                glide_airspeed: self.glide_airspeed,
             },
         )
     }
@@ -196,6 +201,7 @@ impl Scenario {
             // 1.15 v_min (model.md §9) written out: the product rounds to
             // 13.799999999999999, one ulp from the scenario files' 13.8
             v_f: 13.8,
+            glide_airspeed: limits.airspeed_max,
             dt: 0.1,
             horizon: Horizon::Tail(20.0),
             weights: Weights::default(),

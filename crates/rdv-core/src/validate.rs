@@ -152,6 +152,12 @@ pub fn scenario(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
     )?;
     positive("v0", sc.v0)?;
     positive("v_f", sc.v_f)?;
+    check(
+        "glide_airspeed",
+        sc.glide_airspeed,
+        (sc.limits.airspeed_min..=sc.limits.airspeed_max).contains(&sc.glide_airspeed),
+        "an airspeed within [limits.airspeed_min, limits.airspeed_max]",
+    )?;
     check("dt", sc.dt, sc.dt > 0.0 && sc.dt <= 1.0, "0 < dt <= 1 s")?;
     match sc.horizon {
         Horizon::Tail(t) => non_negative("t_tail", t)?,

@@ -271,6 +271,50 @@ fn spec7_check_table() {
     }
 }
 
+/// The steady zero-thrust straight flight of model.md §2 at airspeed `va`
+/// in still air, without the small-angle form: `L = m g cos(gamma)`,
+/// `sin(gamma) = -D / (m g)`, by fixed-point iteration \[rad\].
+fn exact_glide(sc: &Scenario, va: f64) -> f64 {
+    let u = &sc.uav;
+    let (w, q) = (
+        u.mass * u.gravity,
+        0.5 * u.air_density * va * va * u.wing_area,
+    );
+    let mut gamma = 0.0f64;
+    for _ in 0..50 {
+        let cl = w * gamma.cos() / q;
+        gamma = (-q * (u.drag_zero_lift + u.drag_induced * cl * cl) / w).asin();
+    }
+    gamma
+}
+
+#[test]
+fn the_glide_airspeed_sets_the_steepest_descent() {
+    // model.md §7 takes gamma_1 at v_max; a scenario may take it at the
+    // approach airspeed (13.8 m/s), which the desired curve slows to
+    let mut sc = Scenario::straight();
+    assert_eq!(sc.glide_airspeed, sc.limits.airspeed_max);
+    to_digits(sc.descent(1.0).gamma_1, exact_glide(&sc, 20.0), 4);
+    sc.glide_airspeed = 13.8;
+    let d = sc.descent(1.0);
+    // q = 30.20 Pa, C_L = 0.5067, C_D = 0.02793: -D / L = -0.0551159
+    to_digits(d.gamma_1, -0.0551159, 7);
+    to_digits(d.gamma_1, exact_glide(&sc, 13.8), 4);
+    assert_eq!(d.gamma_d, d.gamma_1);
+    // k_aggr = 0 does not depend on it
+    let (k0, paper0) = (sc.descent(0.0), Scenario::straight().descent(0.0));
+    assert_eq!((k0.gamma_d, k0.s_r), (paper0.gamma_d, paper0.s_r));
+    // a shallower k = 1 descent is longer and slower
+    let paper = Scenario::straight().descent(1.0);
+    assert!(d.s_r > paper.s_r && d.rendezvous_time > paper.rendezvous_time);
+    assert!(rdv_core::validate::scenario(&sc, 1.0).is_ok());
+    for bad in [11.9, 20.1, f64::NAN] {
+        sc.glide_airspeed = bad;
+        let e = rdv_core::validate::scenario(&sc, 1.0).unwrap_err();
+        assert_eq!(e.field, "glide_airspeed", "{bad}");
+    }
+}
+
 /// The initial flight computed in inertial coordinates (straight, level,
 /// constant speed: exact) and mapped to error coordinates at time `t`.
 fn exact_initial(sc: &Scenario, t: f64) -> [f64; NX] {
