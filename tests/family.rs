@@ -12,7 +12,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rdv_cli::certify::{CertifyOptions, Verdict};
-use rdv_cli::family::{case, run, Finding};
+use rdv_cli::family::{case, run, DesiredCurve, Finding};
 use rdv_cli::scenario_file::InitialTrajectory;
 use rdv_core::pronto::Status;
 
@@ -25,7 +25,7 @@ fn no_generated_case_is_reported_converged_untruthfully() {
     let (mut solved, mut converged) = (0, 0);
     for i in 0..CASES {
         // an iteration budget, not a time budget: the same stops on any machine
-        let mut c = case(SEED, i, 0.2).unwrap();
+        let mut c = case(SEED, i, 0.2, DesiredCurve::Flyable).unwrap();
         c.file.solver.max_time_s = None;
         c.file.solver.max_iterations = MAX_ITERATIONS;
         let mut o = run(c).unwrap();
@@ -71,18 +71,21 @@ fn no_generated_case_is_reported_converged_untruthfully() {
 
 #[test]
 fn a_case_is_the_same_whenever_it_is_drawn() {
-    let a = case(SEED, 7, 0.1).unwrap();
-    let b = case(SEED, 7, 0.1).unwrap();
+    let a = case(SEED, 7, 0.1, DesiredCurve::Flyable).unwrap();
+    let b = case(SEED, 7, 0.1, DesiredCurve::Flyable).unwrap();
     assert_eq!(a.file, b.file);
     assert_eq!(a.k_aggr.to_bits(), b.k_aggr.to_bits());
-    assert_ne!(case(SEED, 8, 0.1).unwrap().file, a.file);
+    assert_ne!(
+        case(SEED, 8, 0.1, DesiredCurve::Flyable).unwrap().file,
+        a.file
+    );
 }
 
-/// Solves case 53 of seed 22 (four arcs, 6.2 m/s of wind, from 25 m) at
+/// Solves case 53 of seed 22 (the paper's desired curve; four arcs, 6.2 m/s of wind, from 25 m) at
 /// `dt = 0.1` from the initial trajectory `initial`, with an iteration
 /// budget: its status and iterations.
 fn case_53(initial: InitialTrajectory) -> (Status, usize) {
-    let mut c = case(SEED, 53, 0.1).unwrap();
+    let mut c = case(SEED, 53, 0.1, DesiredCurve::Paper).unwrap();
     c.file.solver.max_time_s = None;
     c.file.solver.max_iterations = 100;
     c.file.solver.initial = initial;
@@ -108,13 +111,13 @@ fn a_curved_road_converges_from_the_projected_desired_curve() {
 
 #[test]
 fn a_last_stage_stall_at_a_saddle_steps_off_it_and_converges() {
-    // case 15 (a 66 s zero-thrust glide): its last stage's Gauss-Newton
+    // case 15 (the paper's desired curve; a 66 s zero-thrust glide): its last stage's Gauss-Newton
     // direction finds no decrease after 17 iterations, where the
     // full-curvature sweep is not positive definite; a step along the
     // negative curvature there takes it on to the optimum (docs/envelope.md
     // "What the stalls are": 42 iterations at 117.584645 on 2026-12-25,
     // against a stall at 117.830130)
-    let mut c = case(SEED, 15, 0.1).unwrap();
+    let mut c = case(SEED, 15, 0.1, DesiredCurve::Paper).unwrap();
     c.file.solver.max_time_s = None;
     c.file.solver.max_iterations = 100;
     let o = run(c).unwrap();

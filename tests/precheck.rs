@@ -235,7 +235,8 @@ fn check_prints_every_check_and_the_paper_scenarios_pass() {
 #[test]
 fn a_descent_steeper_than_the_models_glide_warns_whatever_the_vertical_wind() {
     use rdv_core::assessment::{assess, CheckKind, Verdict};
-    let mut case = rdv_cli::family::case(22, 181, 0.1).unwrap();
+    let mut case =
+        rdv_cli::family::case(22, 181, 0.1, rdv_cli::family::DesiredCurve::Paper).unwrap();
     case.file.manoeuvre.descent_distance_max_m = 2774.7269949326114;
     for down in [case.file.wind.down_m_s, 0.0, -case.file.wind.down_m_s] {
         let mut file = case.file.clone();

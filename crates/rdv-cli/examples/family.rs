@@ -11,6 +11,9 @@
 //! `--initial straight|projected` chooses the initial trajectory
 //! (`solver.initial`; default `projected`).
 //!
+//! `--desired paper|flyable` chooses the cases' desired curve
+//! ([`DesiredCurve`]; default `flyable`, runs before 2026-12-25: `paper`).
+//!
 //! `--max-time S` sets each solve's wall-clock budget (`solver.max_time_s`,
 //! default 10 s; `none` for no limit), `--max-iter N` its iteration budget
 //! (`solver.max_iterations`, default the settings' 3000). With `--max-time
@@ -20,7 +23,7 @@
 //!
 //!     cargo run --release -p rdv-cli --example family -- --seed 22 --cases 500 --jobs 2
 
-use rdv_cli::family::{case, run, Finding, Outcome, BUDGET_S};
+use rdv_cli::family::{case, run, DesiredCurve, Finding, Outcome, BUDGET_S};
 use rdv_cli::scenario_file::InitialTrajectory;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -40,6 +43,7 @@ struct Args {
     /// Each solve's wall-clock budget \[s\]; `None`: no limit.
     max_time: Option<f64>,
     max_iter: Option<usize>,
+    desired: DesiredCurve,
 }
 
 fn parse() -> Result<Args, String> {
@@ -54,6 +58,7 @@ fn parse() -> Result<Args, String> {
         initial: InitialTrajectory::default(),
         max_time: Some(BUDGET_S),
         max_iter: None,
+        desired: DesiredCurve::default(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -87,6 +92,9 @@ fn parse() -> Result<Args, String> {
                 }
                 a.max_iter = Some(n);
             }
+            "--desired" if value == "paper" => a.desired = DesiredCurve::Paper,
+            "--desired" if value == "flyable" => a.desired = DesiredCurve::Flyable,
+            "--desired" => return Err(format!("{flag} {value}: paper or flyable")),
             // the scenario files' names for it (`solver.initial`)
             "--initial" => {
                 let text =
@@ -174,7 +182,7 @@ fn check_only(a: &Args) {
     use rdv_core::assessment::{assess, Verdict};
     println!("case,road,warnings");
     for i in 0..a.cases {
-        let Ok(c) = case(a.seed, i, a.dt) else {
+        let Ok(c) = case(a.seed, i, a.dt, a.desired) else {
             continue;
         };
         let Ok((core, _)) = c.file.to_core() else {
@@ -203,7 +211,7 @@ fn main() {
         return;
     }
     if let Some(i) = a.print {
-        match case(a.seed, i, a.dt) {
+        match case(a.seed, i, a.dt, a.desired) {
             Ok(c) => println!("# k_aggr = {}\n{}", c.k_aggr, c.file.to_toml()),
             Err(e) => eprintln!("case {i}: {e}"),
         }
@@ -218,7 +226,7 @@ fn main() {
                 if i >= a.cases {
                     break;
                 }
-                let o = case(a.seed, i, a.dt)
+                let o = case(a.seed, i, a.dt, a.desired)
                     .map(|mut c| {
                         c.file.solver.initial = a.initial;
                         c.file.solver.max_time_s = a.max_time;
@@ -241,19 +249,24 @@ fn main() {
     let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
     results.sort_by_key(|o| o.case.index);
     if let Some(path) = &a.csv {
-        let mut out = match std::fs::File::create(path) {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("family: --csv {path}: {e}");
-                std::process::exit(1);
-            }
-        };
-        writeln!(out, "case,road,k_aggr,wind_m_s,wind_down_m_s,height_m,ugv_speed_m_s,t_m_s,segments,transition_m,finding,iterations,solve_time_s,violated,warnings").ok();
-        for o in &results {
-            writeln!(out, "{}", row(o)).ok();
+        if let Err(e) = write_csv(path, &results) {
+            eprintln!("family: --csv {path}: {e}");
+            std::process::exit(1);
         }
     }
     table(&a, &results);
+}
+
+/// The CSV, written under a temporary name and renamed: never half-written.
+fn write_csv(path: &str, results: &[Outcome]) -> std::io::Result<()> {
+    let tmp = format!("{path}.tmp");
+    let mut out = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+    writeln!(out, "case,road,k_aggr,wind_m_s,wind_down_m_s,height_m,ugv_speed_m_s,t_m_s,segments,transition_m,finding,iterations,solve_time_s,violated,warnings")?;
+    for o in results {
+        writeln!(out, "{}", row(o))?;
+    }
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    std::fs::rename(&tmp, path)
 }
 
 fn table(a: &Args, results: &[Outcome]) {
@@ -306,9 +319,10 @@ fn table(a: &Args, results: &[Outcome]) {
         .max_iter
         .map_or(String::new(), |n| format!(", {n} iterations"));
     println!(
-        "family seed {}, {} cases, dt = {} s, one thread a solve, {} jobs, budget {budget}{iterations}",
+        "family seed {}, {} cases, {} desired curve, dt = {} s, one thread a solve, {} jobs, budget {budget}{iterations}",
         a.seed,
         results.len(),
+        a.desired.name(),
         a.dt,
         a.jobs
     );

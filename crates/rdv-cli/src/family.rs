@@ -4,9 +4,10 @@
 //! `k_aggr` 0-1, and roads of random straights and arcs (radii down to half
 //! the friction limit at the cruise speed, arcs of 1 to 180 deg,
 //! transitions from 1 m) or of many short segments. The UAV starts over the
-//! UGV on its heading at its speed (the cruise speed `v0`), or at the
-//! nearest ground speed whose airspeed is flyable; it is to touch down at
-//! 1.15 `v_min` of airspeed.
+//! UGV on its heading at its speed, or at the nearest ground speed whose
+//! airspeed is flyable; it is to touch down at 1.15 `v_min` of airspeed.
+//! The desired curve is [`DesiredCurve::Flyable`] or, as every run before
+//! 2026-12-25 had it, [`DesiredCurve::Paper`].
 //!
 //! Case `i` of seed `S` is drawn from `(S, i)` alone, so any case can be
 //! regenerated; [`run`] solves one on one thread and says what it found
@@ -130,12 +131,37 @@ fn road_segments(rng: &mut ChaCha8Rng, road: Road, v: f64, a_max: f64) -> Vec<Se
     segs
 }
 
+/// How a case's desired curve (model.md §7) is set.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DesiredCurve {
+    /// As model.md §7 and the paper: the cruise speed `v0` is the UGV's
+    /// speed, even where its airspeed in the wind is outside the limits,
+    /// and `k_aggr = 1` descends at the zero-thrust glide at `v_max`.
+    Paper,
+    /// A curve the model can fly: `v0` is the UAV's start ground speed (a
+    /// flyable airspeed) and `k_aggr = 1` descends at the zero-thrust glide
+    /// at the approach airspeed, 1.15 `v_min` (`manoeuvre.glide_airspeed_m_s`).
+    #[default]
+    Flyable,
+}
+
+impl DesiredCurve {
+    /// Lowercase name (`paper`, `flyable`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DesiredCurve::Paper => "paper",
+            DesiredCurve::Flyable => "flyable",
+        }
+    }
+}
+
 /// Each case's wall-clock budget \[s\] (`solver.max_time_s`, docs/envelope.md).
 pub const BUDGET_S: f64 = 10.0;
 
-/// Case `index` of the family of seed `seed`, at time step `dt` \[s\]:
-/// the built-in straight scenario with every dispersed key drawn.
-pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
+/// Case `index` of the family of seed `seed`, at time step `dt` \[s\],
+/// with the desired curve `desired`: the built-in straight scenario with
+/// every dispersed key drawn. The draws do not depend on `desired`.
+pub fn case(seed: u64, index: u64, dt: f64, desired: DesiredCurve) -> Result<Case, Error> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // each case its own stream: case i never depends on the cases before it
     rng.set_stream(index);
@@ -171,7 +197,10 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
     f.uav_initial.course_deg = heading;
     f.ugv.heading_deg = heading;
     f.ugv.speed_m_s = v;
-    f.manoeuvre.cruise_speed_m_s = v;
+    f.manoeuvre.cruise_speed_m_s = match desired {
+        DesiredCurve::Paper => v,
+        DesiredCurve::Flyable => f.uav_initial.ground_speed_m_s,
+    };
     f.manoeuvre.start_time_s = uniform(&mut rng, 0.0, 100.0);
     // the gentlest descent (k_aggr = 0) at 3 deg at most: within the
     // zero-thrust glide of model.md §2 at every airspeed in the limits
@@ -200,6 +229,9 @@ pub fn case(seed: u64, index: u64, dt: f64) -> Result<Case, Error> {
     // touch down at 1.15 v_min of airspeed along the road's course at the
     // predicted rendezvous (model.md §9's v_f, in this wind)
     let va_f = 1.15 * f.limits.airspeed_min_m_s;
+    if desired == DesiredCurve::Flyable {
+        f.manoeuvre.glide_airspeed_m_s = Some(va_f);
+    }
     for _ in 0..2 {
         let (core, _) = f.to_core()?;
         let d = core.descent(k_aggr);
