@@ -131,3 +131,41 @@ fn a_last_stage_stall_at_a_saddle_steps_off_it_and_converges() {
         out.cost
     );
 }
+
+#[test]
+fn the_flyable_desired_curve_draws_the_same_cases_and_cruises_within_the_limits() {
+    use rdv_core::assessment::{assess, CheckKind, Verdict};
+    let (mut steep_paper, mut steep_flyable) = (0, 0);
+    for i in 0..100 {
+        let f = case(SEED, i, 0.2, DesiredCurve::Flyable).unwrap();
+        let p = case(SEED, i, 0.2, DesiredCurve::Paper).unwrap();
+        // the same draws: only v0 and gamma_1's airspeed differ
+        assert_eq!(f.k_aggr.to_bits(), p.k_aggr.to_bits());
+        assert_eq!((&f.file.wind, &f.file.ugv), (&p.file.wind, &p.file.ugv));
+        assert_eq!(f.file.uav_initial, p.file.uav_initial);
+        let (fc, _) = f.file.to_core().unwrap();
+        let (pc, _) = p.file.to_core().unwrap();
+        assert_eq!(fc.v0, fc.uav0.speed, "case {i}");
+        assert_eq!(fc.glide_airspeed, 1.15 * fc.limits.airspeed_min);
+        assert_eq!(pc.glide_airspeed, pc.limits.airspeed_max);
+        let warns = |sc, kind| {
+            assess(sc, f.k_aggr)
+                .checks
+                .iter()
+                .any(|c| c.kind == kind && c.verdict != Verdict::Pass)
+        };
+        // the cruise is the start's pace: it warns only where the start does
+        assert_eq!(
+            warns(&fc, CheckKind::CruiseAirspeed),
+            warns(&fc, CheckKind::StartAirspeed),
+            "case {i}"
+        );
+        steep_paper += usize::from(warns(&pc, CheckKind::DescentInWind));
+        steep_flyable += usize::from(warns(&fc, CheckKind::DescentInWind));
+    }
+    // gamma_1 at the approach airspeed: far fewer descents steeper than the glide
+    assert!(
+        steep_flyable * 4 < steep_paper,
+        "{steep_flyable} against {steep_paper}"
+    );
+}

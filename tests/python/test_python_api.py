@@ -156,6 +156,11 @@ def test_scenario_api():
     sc = rdv.Scenario.default()
     assert sc.name == "straight" and sc.dt == 0.1 and sc.t_m == 50.0 and sc.initial_height == 50.0
     assert sc.wind == (-4.33, 2.5, 0.0)
+    assert sc.glide_airspeed == 20.0
+    text = sc.to_toml().replace("final_speed_m_s = 13.8", "final_speed_m_s = 13.8\nglide_airspeed_m_s = 13.8")
+    assert rdv.Scenario.from_toml(text).glide_airspeed == 13.8
+    with pytest.raises(rdv.ScenarioError, match="manoeuvre.glide_airspeed_m_s"):
+        rdv.solve(rdv.Scenario.from_toml(text.replace("glide_airspeed_m_s = 13.8", "glide_airspeed_m_s = 30")), kaggr=1.0)
     again = rdv.Scenario.from_toml(sc.to_toml())
     assert again.params() == sc.params()
     assert rdv.Scenario.load(SCENARIOS / "turn90.toml").name == "turn90"

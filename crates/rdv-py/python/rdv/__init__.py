@@ -118,6 +118,12 @@ class Scenario:
         return float(self._params["manoeuvre"]["final_speed_m_s"])
 
     @property
+    def glide_airspeed(self) -> float:
+        """Airspeed of k_aggr = 1's zero-thrust glide [m/s] (default v_max, model.md §7)."""
+        m = self._params["manoeuvre"]
+        return float(m.get("glide_airspeed_m_s", self._params["limits"]["airspeed_max_m_s"]))
+
+    @property
     def wind(self) -> "tuple[float, float, float]":
         """Wind (north, east, down) [m/s]."""
         w = self._params["wind"]
