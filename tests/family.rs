@@ -81,9 +81,9 @@ fn a_case_is_the_same_whenever_it_is_drawn() {
     );
 }
 
-/// Solves case 53 of seed 22 (the paper's desired curve; four arcs, 6.2 m/s of wind, from 25 m) at
-/// `dt = 0.1` from the initial trajectory `initial`, with an iteration
-/// budget: its status and iterations.
+/// Solves case 53 of seed 22 (the paper's desired curve; four arcs, 6.2
+/// m/s of wind, from 25 m) at `dt = 0.1` from the initial trajectory
+/// `initial`, with an iteration budget: its status and iterations.
 fn case_53(initial: InitialTrajectory) -> (Status, usize) {
     let mut c = case(SEED, 53, 0.1, DesiredCurve::Paper).unwrap();
     c.file.solver.max_time_s = None;
@@ -111,12 +111,12 @@ fn a_curved_road_converges_from_the_projected_desired_curve() {
 
 #[test]
 fn a_last_stage_stall_at_a_saddle_steps_off_it_and_converges() {
-    // case 15 (the paper's desired curve; a 66 s zero-thrust glide): its last stage's Gauss-Newton
-    // direction finds no decrease after 17 iterations, where the
-    // full-curvature sweep is not positive definite; a step along the
-    // negative curvature there takes it on to the optimum (docs/envelope.md
-    // "What the stalls are": 42 iterations at 117.584645 on 2026-12-25,
-    // against a stall at 117.830130)
+    // case 15 (the paper's desired curve; a 66 s zero-thrust glide): its
+    // last stage's Gauss-Newton direction finds no decrease after 17
+    // iterations, where the full-curvature sweep is not positive definite;
+    // a step along the negative curvature there takes it on to the optimum
+    // (docs/envelope.md "What the stalls are": 42 iterations at 117.584645
+    // on 2026-12-25, against a stall at 117.830130)
     let mut c = case(SEED, 15, 0.1, DesiredCurve::Paper).unwrap();
     c.file.solver.max_time_s = None;
     c.file.solver.max_iterations = 100;

@@ -27,7 +27,6 @@ use rdv_cli::family::{case, run, DesiredCurve, Finding, Outcome, BUDGET_S};
 use rdv_cli::scenario_file::InitialTrajectory;
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
@@ -92,9 +91,10 @@ fn parse() -> Result<Args, String> {
                 }
                 a.max_iter = Some(n);
             }
-            "--desired" if value == "paper" => a.desired = DesiredCurve::Paper,
-            "--desired" if value == "flyable" => a.desired = DesiredCurve::Flyable,
-            "--desired" => return Err(format!("{flag} {value}: paper or flyable")),
+            "--desired" => {
+                a.desired = DesiredCurve::from_name(&value)
+                    .ok_or(format!("{flag} {value}: paper or flyable"))?;
+            }
             // the scenario files' names for it (`solver.initial`)
             "--initial" => {
                 let text =
@@ -250,23 +250,22 @@ fn main() {
     results.sort_by_key(|o| o.case.index);
     if let Some(path) = &a.csv {
         if let Err(e) = write_csv(path, &results) {
-            eprintln!("family: --csv {path}: {e}");
+            // the error names the path
+            eprintln!("family: --csv: {e}");
             std::process::exit(1);
         }
     }
     table(&a, &results);
 }
 
-/// The CSV, written under a temporary name and renamed: never half-written.
-fn write_csv(path: &str, results: &[Outcome]) -> std::io::Result<()> {
-    let tmp = format!("{path}.tmp");
-    let mut out = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-    writeln!(out, "case,road,k_aggr,wind_m_s,wind_down_m_s,height_m,ugv_speed_m_s,t_m_s,segments,transition_m,finding,iterations,solve_time_s,violated,warnings")?;
+/// The CSV, written atomically (`files::write_atomic`): never half-written.
+fn write_csv(path: &str, results: &[Outcome]) -> Result<(), rdv_cli::Error> {
+    let mut text = String::from("case,road,k_aggr,wind_m_s,wind_down_m_s,height_m,ugv_speed_m_s,t_m_s,segments,transition_m,finding,iterations,solve_time_s,violated,warnings\n");
     for o in results {
-        writeln!(out, "{}", row(o))?;
+        text.push_str(&row(o));
+        text.push('\n');
     }
-    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-    std::fs::rename(&tmp, path)
+    rdv_cli::files::write_atomic(std::path::Path::new(path), text.as_bytes())
 }
 
 fn table(a: &Args, results: &[Outcome]) {

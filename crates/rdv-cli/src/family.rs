@@ -146,12 +146,20 @@ pub enum DesiredCurve {
 }
 
 impl DesiredCurve {
+    /// Every desired curve.
+    pub const ALL: [DesiredCurve; 2] = [DesiredCurve::Paper, DesiredCurve::Flyable];
+
     /// Lowercase name (`paper`, `flyable`).
     pub fn name(self) -> &'static str {
         match self {
             DesiredCurve::Paper => "paper",
             DesiredCurve::Flyable => "flyable",
         }
+    }
+
+    /// The curve `name` names, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|d| d.name() == name)
     }
 }
 
