@@ -131,3 +131,40 @@ fn the_glide_airspeed_key_defaults_to_v_max_and_is_checked_against_the_limits() 
         assert!(msg.contains("airspeed_max"), "{msg}");
     }
 }
+
+#[test]
+fn the_desired_speed_key_defaults_to_the_descent_and_names_its_refusals() {
+    use rdv_cli::scenario_file::DesiredSpeedRule;
+    use rdv_core::scenario::DesiredSpeed;
+    let mut f = ScenarioFile::parse(STRAIGHT_TOML, "test").unwrap();
+    assert_eq!(f.manoeuvre.desired_speed, DesiredSpeedRule::Descent);
+    assert!(!f.to_toml().contains("desired_speed"));
+    assert_eq!(f.to_core().unwrap().0.desired_speed, DesiredSpeed::Descent);
+    f.manoeuvre.desired_speed = DesiredSpeedRule::RoadLimited;
+    let text = f.to_toml();
+    assert!(text.contains("desired_speed = \"road_limited\""), "{text}");
+    let back = ScenarioFile::parse(&text, "again").unwrap();
+    assert_eq!(
+        back.to_core().unwrap().0.desired_speed,
+        DesiredSpeed::RoadLimited
+    );
+    let e = ScenarioFile::parse(&text.replace("road_limited", "fast"), "bad").unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    let msg = e.to_string();
+    assert!(
+        msg.contains("desired_speed") && msg.contains("road_limited"),
+        "{msg}"
+    );
+    // the road-limited curve is integrated over 1024 s
+    let long = text.replace("tail_s = 20.0", "horizon_s = 1500.0");
+    assert!(long.contains("horizon_s = 1500.0"), "{long}");
+    let e = ScenarioFile::parse(&long, "long")
+        .unwrap()
+        .to_core()
+        .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("grid.horizon_s") && msg.contains("1024 s"),
+        "{msg}"
+    );
+}

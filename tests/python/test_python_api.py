@@ -161,6 +161,11 @@ def test_scenario_api():
     assert rdv.Scenario.from_toml(text).glide_airspeed == 13.8
     with pytest.raises(rdv.ScenarioError, match="manoeuvre.glide_airspeed_m_s"):
         rdv.solve(rdv.Scenario.from_toml(text.replace("glide_airspeed_m_s = 13.8", "glide_airspeed_m_s = 30")), kaggr=1.0)
+    assert sc.desired_speed == "descent"
+    limited = text.replace("final_speed_m_s = 13.8", 'final_speed_m_s = 13.8\ndesired_speed = "road_limited"')
+    assert rdv.Scenario.from_toml(limited).desired_speed == "road_limited"
+    with pytest.raises(rdv.ScenarioError, match="desired_speed"):
+        rdv.Scenario.from_toml(limited.replace("road_limited", "fast"))
     again = rdv.Scenario.from_toml(sc.to_toml())
     assert again.params() == sc.params()
     assert rdv.Scenario.load(SCENARIOS / "turn90.toml").name == "turn90"

@@ -150,7 +150,7 @@ fn describe_road(sc: &Scenario, c: &Check) -> String {
             "UGV curves: each within the friction circle at the planned speed".to_string()
         }
         CheckKind::UgvPlannedSpeed => format!(
-            "{seg}at the planned speed this arc (radius {:.1} m) asks {v:.2} m/s^2 of lateral acceleration, beyond {a_max}: the UGV must slow to {} there and the rendezvous lags the desired one",
+            "{seg}at the planned speed this arc (radius {:.1} m) asks {v:.2} m/s^2 of lateral acceleration, beyond {a_max}: the UGV must slow to {} there and the rendezvous lags the desired one (manoeuvre.desired_speed = \"road_limited\" plans the slower speed)",
             radius(sc, c.segment),
             range(c.fix, "m/s")
         ),

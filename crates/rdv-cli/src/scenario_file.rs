@@ -8,7 +8,7 @@ use rdv_core::model::UavState;
 use rdv_core::params::{Limits, Uav};
 use rdv_core::path::{Path, PathError, Segment};
 use rdv_core::pronto::Settings;
-use rdv_core::scenario::{Horizon, Scenario, Weights};
+use rdv_core::scenario::{DesiredSpeed, Horizon, Scenario, Weights};
 use rdv_core::wind::Wind;
 use serde::{Deserialize, Serialize};
 
@@ -254,6 +254,35 @@ pub struct ManoeuvreSection {
     /// (default: `limits.airspeed_max_m_s`, model.md §7).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub glide_airspeed_m_s: Option<f64>,
+    /// The desired speed's rule (default `descent`, model.md §7;
+    /// `road_limited`: never above the road's speed limit, docs/envelope.md).
+    #[serde(default, skip_serializing_if = "DesiredSpeedRule::is_default")]
+    pub desired_speed: DesiredSpeedRule,
+}
+
+/// `manoeuvre.desired_speed`: [`rdv_core::scenario::DesiredSpeed`] by name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum DesiredSpeedRule {
+    #[default]
+    Descent,
+    RoadLimited,
+}
+
+impl DesiredSpeedRule {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+impl From<DesiredSpeedRule> for DesiredSpeed {
+    fn from(s: DesiredSpeedRule) -> Self {
+        match s {
+            DesiredSpeedRule::Descent => Self::Descent,
+            DesiredSpeedRule::RoadLimited => Self::RoadLimited,
+        }
+    }
 }
 
 /// `[grid]`: give exactly one of `tail_s` or `horizon_s`.
@@ -436,6 +465,7 @@ impl ScenarioFile {
                 .manoeuvre
                 .glide_airspeed_m_s
                 .unwrap_or(self.limits.airspeed_max_m_s),
+            desired_speed: self.manoeuvre.desired_speed.into(),
             dt: self.grid.dt_s,
             horizon: self.grid.horizon()?,
             weights: self.weights.to_core(),

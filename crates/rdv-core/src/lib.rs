@@ -57,6 +57,7 @@ pub mod path;
 pub mod problem;
 pub mod pronto;
 pub mod rk4;
+pub mod road_speed;
 pub mod scenario;
 pub mod solution;
 pub mod validate;

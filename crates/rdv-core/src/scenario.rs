@@ -6,6 +6,7 @@ use crate::desired::{Descent, DescentSpec};
 use crate::model::{Model, UavState, UgvState, NU, NX};
 use crate::params::{Limits, Uav};
 use crate::path::{Path, PathError, Segment};
+use crate::road_speed::RoadSpeedLimit;
 use crate::wind::Wind;
 
 /// Cost weights of the optimal control problem (model.md §6) and of the
@@ -52,6 +53,38 @@ pub enum Horizon {
     Fixed(f64),
 }
 
+/// Which desired speed the desired curve follows (model.md §7, docs/envelope.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DesiredSpeed {
+    /// model.md §7's closed form: `v0`, then decelerating to `v_f` over the
+    /// descent, whatever the road.
+    #[default]
+    Descent,
+    /// The same, but never above the road's speed limit
+    /// ([`RoadSpeedLimit`]): slower on arcs so that the desired UGV stays
+    /// inside its friction circle; the desired arc length and descent follow
+    /// the slower speed (integrated, no longer closed form).
+    RoadLimited,
+}
+
+impl DesiredSpeed {
+    /// Every desired speed, in a fixed order.
+    pub const ALL: [DesiredSpeed; 2] = [DesiredSpeed::Descent, DesiredSpeed::RoadLimited];
+
+    /// Its name in scenario files and Python.
+    pub fn name(self) -> &'static str {
+        match self {
+            DesiredSpeed::Descent => "descent",
+            DesiredSpeed::RoadLimited => "road_limited",
+        }
+    }
+
+    /// The desired speed called `name`, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|d| d.name() == name)
+    }
+}
+
 /// A rendezvous scenario (model.md §9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scenario {
@@ -80,6 +113,8 @@ pub struct Scenario {
     /// approach airspeed gives a descent the model flies straight at the
     /// desired curve's speeds (docs/envelope.md).
     pub glide_airspeed: f64,
+    /// The desired speed's rule (default model.md §7's).
+    pub desired_speed: DesiredSpeed,
     /// Time step `dt` \[s\].
     pub dt: f64,
     /// Horizon rule.
@@ -119,6 +154,12 @@ impl Scenario {
                 v_f: self.v_f,
                 t_m: self.t_m,
                 glide_airspeed: self.glide_airspeed,
+                speed_limit: match self.desired_speed {
+                    DesiredSpeed::Descent => None,
+                    DesiredSpeed::RoadLimited => {
+                        Some(RoadSpeedLimit::new(&self.path, self.limits.ugv_accel_max))
+                    }
+                },
             },
         )
     }
@@ -202,6 +243,7 @@ impl Scenario {
             // 13.799999999999999, one ulp from the scenario files' 13.8
             v_f: 13.8,
             glide_airspeed: limits.airspeed_max,
+            desired_speed: DesiredSpeed::Descent,
             dt: 0.1,
             horizon: Horizon::Tail(20.0),
             weights: Weights::default(),

@@ -3,8 +3,9 @@
 //! that nothing non-finite or out of range reaches the solver, and every
 //! rejection names the field, its value and what is allowed.
 
+use crate::desired::{ANCHORS, ANCHOR_INTERVAL};
 use crate::params::Limits;
-use crate::scenario::{Horizon, Scenario};
+use crate::scenario::{DesiredSpeed, Horizon, Scenario};
 
 /// Largest number of steps a problem may have (a guard against absurd grids:
 /// 200 000 knots need about 740 MB of workspace).
@@ -175,8 +176,17 @@ pub fn scenario(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
         "T_r,d",
         descent_time,
         descent_time > 0.0,
-        "a descent time > 0 s (model.md §7), from uav0.down, s_f, v0, v_f and gamma_1",
+        "a finite descent time > 0 s (model.md §7; reached within 1024 s when road-limited), from uav0.down, s_f, v0, v_f and gamma_1",
     )?;
+    if sc.desired_speed == DesiredSpeed::RoadLimited {
+        let t = sc.horizon_time(k_aggr);
+        check(
+            "horizon",
+            t,
+            t <= ANCHORS as f64 * ANCHOR_INTERVAL,
+            "at most 1024 s with a road-limited desired speed",
+        )?;
+    }
     let steps = libm::ceil(sc.horizon_time(k_aggr) / sc.dt - 1e-9);
     check(
         "horizon / dt",

@@ -124,6 +124,12 @@ class Scenario:
         return float(m.get("glide_airspeed_m_s", self._params["limits"]["airspeed_max_m_s"]))
 
     @property
+    def desired_speed(self) -> str:
+        """The desired speed's rule: "descent" (model.md §7, the default) or
+        "road_limited" (never above the road's speed limit, docs/envelope.md)."""
+        return str(self._params["manoeuvre"].get("desired_speed", "descent"))
+
+    @property
     def wind(self) -> "tuple[float, float, float]":
         """Wind (north, east, down) [m/s]."""
         w = self._params["wind"]
