@@ -169,3 +169,47 @@ fn the_flyable_desired_curve_draws_the_same_cases_and_cruises_within_the_limits(
         "{steep_flyable} against {steep_paper}"
     );
 }
+
+#[test]
+fn the_road_limited_desired_curve_plans_every_arc_inside_the_friction_circle() {
+    use rdv_cli::family::Road;
+    use rdv_core::assessment::{assess, CheckKind, Verdict};
+    use rdv_core::scenario::DesiredSpeed;
+    let (mut planned_flyable, mut planned_limited) = (0, 0);
+    for i in 0..100 {
+        let r = case(SEED, i, 0.2, DesiredCurve::RoadLimited).unwrap();
+        let f = case(SEED, i, 0.2, DesiredCurve::Flyable).unwrap();
+        // the same case but for the desired speed's rule
+        assert_eq!(r.k_aggr.to_bits(), f.k_aggr.to_bits());
+        assert_eq!((&r.file.wind, &r.file.ugv), (&f.file.wind, &f.file.ugv));
+        let (rc, _) = r.file.to_core().unwrap();
+        let (fc, _) = f.file.to_core().unwrap();
+        assert_eq!(rc.desired_speed, DesiredSpeed::RoadLimited);
+        assert_eq!(fc.glide_airspeed, rc.glide_airspeed);
+        let planned = |sc| {
+            *assess(sc, r.k_aggr)
+                .checks
+                .iter()
+                .find(|c| c.kind == CheckKind::UgvPlannedSpeed)
+                .unwrap()
+        };
+        let (pr, pf) = (planned(&rc), planned(&fc));
+        // at most f_lat a_max on every arc the UGV is planned to reach
+        assert_eq!(pr.verdict, Verdict::Pass, "case {i}: {pr:?}");
+        assert!(
+            pr.value <= 0.8 * rc.limits.ugv_accel_max * (1.0 + 1e-9),
+            "case {i}"
+        );
+        planned_flyable += usize::from(pf.verdict != Verdict::Pass);
+        planned_limited += usize::from(pr.verdict != Verdict::Pass);
+        // on a straight road the desired curve is the closed form, to the bit
+        if r.road == Road::Straight {
+            assert_eq!(
+                rc.descent(r.k_aggr).rendezvous_time,
+                fc.descent(f.k_aggr).rendezvous_time
+            );
+        }
+    }
+    assert_eq!(planned_limited, 0);
+    assert!(planned_flyable > 20, "{planned_flyable}");
+}

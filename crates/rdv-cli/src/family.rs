@@ -6,8 +6,9 @@
 //! transitions from 1 m) or of many short segments. The UAV starts over the
 //! UGV on its heading at its speed, or at the nearest ground speed whose
 //! airspeed is flyable; it is to touch down at 1.15 `v_min` of airspeed.
-//! The desired curve is [`DesiredCurve::Flyable`] or, as every run before
-//! 2026-12-25 had it, [`DesiredCurve::Paper`].
+//! The desired curve is [`DesiredCurve::RoadLimited`] (the default),
+//! [`DesiredCurve::Flyable`] or, as every run before 2026-12-25 had it,
+//! [`DesiredCurve::Paper`].
 //!
 //! Case `i` of seed `S` is drawn from `(S, i)` alone, so any case can be
 //! regenerated; [`run`] solves one on one thread and says what it found
@@ -15,7 +16,7 @@
 
 use crate::error::Error;
 use crate::overrides::{Caller, Overrides, Precheck};
-use crate::scenario_file::{ScenarioFile, SegmentEntry};
+use crate::scenario_file::{DesiredSpeedRule, ScenarioFile, SegmentEntry};
 use crate::solve::solve_scenario;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
@@ -141,19 +142,28 @@ pub enum DesiredCurve {
     /// A curve the model can fly: `v0` is the UAV's start ground speed (a
     /// flyable airspeed) and `k_aggr = 1` descends at the zero-thrust glide
     /// at the approach airspeed, 1.15 `v_min` (`manoeuvre.glide_airspeed_m_s`).
-    #[default]
     Flyable,
+    /// [`Flyable`](Self::Flyable), and the UGV's desired speed never above
+    /// the road's speed limit (`manoeuvre.desired_speed = "road_limited"`):
+    /// a desired curve the UGV can drive too.
+    #[default]
+    RoadLimited,
 }
 
 impl DesiredCurve {
     /// Every desired curve.
-    pub const ALL: [DesiredCurve; 2] = [DesiredCurve::Paper, DesiredCurve::Flyable];
+    pub const ALL: [DesiredCurve; 3] = [
+        DesiredCurve::Paper,
+        DesiredCurve::Flyable,
+        DesiredCurve::RoadLimited,
+    ];
 
-    /// Lowercase name (`paper`, `flyable`).
+    /// Lowercase name (`paper`, `flyable`, `road_limited`).
     pub fn name(self) -> &'static str {
         match self {
             DesiredCurve::Paper => "paper",
             DesiredCurve::Flyable => "flyable",
+            DesiredCurve::RoadLimited => "road_limited",
         }
     }
 
@@ -207,7 +217,7 @@ pub fn case(seed: u64, index: u64, dt: f64, desired: DesiredCurve) -> Result<Cas
     f.ugv.speed_m_s = v;
     f.manoeuvre.cruise_speed_m_s = match desired {
         DesiredCurve::Paper => v,
-        DesiredCurve::Flyable => f.uav_initial.ground_speed_m_s,
+        DesiredCurve::Flyable | DesiredCurve::RoadLimited => f.uav_initial.ground_speed_m_s,
     };
     f.manoeuvre.start_time_s = uniform(&mut rng, 0.0, 100.0);
     // the gentlest descent (k_aggr = 0) at 3 deg at most: within the
@@ -237,8 +247,11 @@ pub fn case(seed: u64, index: u64, dt: f64, desired: DesiredCurve) -> Result<Cas
     // touch down at 1.15 v_min of airspeed along the road's course at the
     // predicted rendezvous (model.md §9's v_f, in this wind)
     let va_f = 1.15 * f.limits.airspeed_min_m_s;
-    if desired == DesiredCurve::Flyable {
+    if desired != DesiredCurve::Paper {
         f.manoeuvre.glide_airspeed_m_s = Some(va_f);
+    }
+    if desired == DesiredCurve::RoadLimited {
+        f.manoeuvre.desired_speed = DesiredSpeedRule::RoadLimited;
     }
     for _ in 0..2 {
         let (core, _) = f.to_core()?;
