@@ -209,7 +209,9 @@ fn the_same_arcs_after_a_straight_converge_with_every_constraint_met() {
 
 #[test]
 fn check_prints_every_check_and_the_paper_scenarios_pass() {
-    for (name, warnings) in [("straight", 0), ("turn90", 3)] {
+    // turn90: its start, its cruise and the desired curve's first knot
+    // (one 22.5 m/s into the headwind), and its turn at the planned speed
+    for (name, warnings) in [("straight", 0), ("turn90", 4)] {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
         let out = rdv().arg("check").arg(&path).output().unwrap();
@@ -217,7 +219,7 @@ fn check_prints_every_check_and_the_paper_scenarios_pass() {
         assert_eq!(out.status.code(), Some(0), "{stdout}");
         assert_eq!(
             stdout.matches("\n  ok      ").count() + stdout.matches("\n  warning ").count(),
-            11,
+            rdv_core::assessment::CHECKS,
             "{stdout}"
         );
         assert_eq!(stdout.matches("\n  warning ").count(), warnings, "{stdout}");

@@ -6,7 +6,7 @@
 use crate::error::Error;
 use rdv_core::assessment::{assess, stall_speed, Assessment, Check, CheckKind, Verdict};
 use rdv_core::path::Segment;
-use rdv_core::scenario::{Horizon, Scenario};
+use rdv_core::scenario::{DesiredSpeed, Horizon, Scenario};
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
@@ -63,6 +63,19 @@ fn describe_flight(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
             "manoeuvre.cruise_speed_m_s = {:.1} asks an airspeed of {v:.1} m/s along the road, outside {airspeeds}: the plan cannot follow the desired curve and lags it; a cruise speed {} would not",
             sc.v0,
             range(c.fix, "m/s")
+        ),
+        CheckKind::DesiredAirspeed if pass => format!(
+            "desired airspeed within {airspeeds} to the rendezvous (nearest a limit: {v:.1} m/s)"
+        ),
+        CheckKind::DesiredAirspeed => format!(
+            "{}the desired curve asks an airspeed of {v:.1} m/s (level flight over the desired UGV, in the wind), outside {airspeeds}: the UAV cannot fly over the UGV there, and the plan leads, trails or weaves; a desired ground speed {} there would fly{}",
+            c.segment.map_or(String::new(), |i| format!("ugv.path[{i}]: ")),
+            range(c.fix, "m/s"),
+            if sc.desired_speed == DesiredSpeed::RoadLimited && v < lo {
+                " (manoeuvre.desired_speed = \"road_limited\" slows it for the road's curves)"
+            } else {
+                ""
+            }
         ),
         CheckKind::FinalAirspeed if pass => format!(
             "touch-down airspeed {v:.1} m/s within {airspeeds}"

@@ -35,6 +35,16 @@ pub enum CheckKind {
     /// start, in the wind \[m/s\]: outside the limits the plan cannot follow
     /// the desired curve and lags it (a warning). `fix`: the range of `v0`.
     CruiseAirspeed,
+    /// The airspeed of level flight at the desired speed along the road, in
+    /// the wind, at every knot from the start to the predicted rendezvous
+    /// \[m/s\]: the UAV over the desired UGV. Outside the limits the UAV
+    /// cannot fly over the UGV there, and the plan leads, trails or weaves
+    /// (a warning): a tailwind over a UGV slowed for an arc
+    /// ([`DesiredSpeed::RoadLimited`](crate::scenario::DesiredSpeed)), or a
+    /// cruise out of the limits. `value`: the knot's airspeed farthest
+    /// outside the limits (or nearest them); `segment`: the path segment
+    /// there; `fix`: the range of desired ground speed there that flies.
+    DesiredAirspeed,
     /// The airspeed of the touch-down speed `v_f` along the UGV's heading
     /// at the predicted rendezvous, in the wind \[m/s\]: outside the limits
     /// the UAV cannot match the desired landing speed (fails). `fix`: the
@@ -85,7 +95,7 @@ pub enum CheckKind {
 }
 
 /// Number of checks.
-pub const CHECKS: usize = 11;
+pub const CHECKS: usize = 12;
 
 /// What a check found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -198,6 +208,60 @@ fn cruise_airspeed(sc: &Scenario) -> Check {
         allowed,
         segment: None,
         fix,
+    }
+}
+
+/// Knots the desired airspeed is checked at, at most (a longer grid is
+/// sampled at this many evenly spaced times).
+const AIRSPEED_SAMPLES: f64 = 20_000.0;
+
+/// The index of the path segment that holds arc length `s` \[m\] (the
+/// last one beyond the path's end).
+fn segment_at(sc: &Scenario, s: f64) -> usize {
+    let mut end = 0.0;
+    let count = sc.path.segments().len();
+    for (i, seg) in sc.path.segments().iter().enumerate() {
+        end += seg.length();
+        if s < end {
+            return i;
+        }
+    }
+    count.saturating_sub(1)
+}
+
+fn desired_airspeed(sc: &Scenario, d: &Descent) -> Check {
+    let allowed = [sc.limits.airspeed_min, sc.limits.airspeed_max];
+    let t_end = sc.t_m + d.rendezvous_time;
+    let n = libm::ceil(t_end / sc.dt).min(AIRSPEED_SAMPLES);
+    let n = if n >= 1.0 { n as usize } else { 0 };
+    // (margin to the nearer limit, airspeed, arc length, ground speed, course)
+    let mut worst = (f64::INFINITY, f64::NAN, 0.0, 0.0, 0.0);
+    for k in 0..=n {
+        let t = if n == 0 {
+            0.0
+        } else {
+            t_end * k as f64 / n as f64
+        };
+        let (v, _, s) = d.speed_height_arc_length(t);
+        let chi = sc.path.heading_at(s);
+        let va = air_data(v, chi, 0.0, &sc.wind).airspeed;
+        let margin = (va - allowed[0]).min(allowed[1] - va);
+        // a NaN margin is the worst of all
+        if margin < worst.0 || margin.is_nan() {
+            worst = (margin, va, s, v, chi);
+            if margin.is_nan() {
+                break;
+            }
+        }
+    }
+    let (_, va, s, v, chi) = worst;
+    Check {
+        kind: CheckKind::DesiredAirspeed,
+        verdict: verdict(va, allowed, Verdict::Warning),
+        value: va,
+        allowed,
+        segment: Some(segment_at(sc, s)),
+        fix: airspeed_along(sc, v, chi).1,
     }
 }
 
@@ -489,6 +553,7 @@ pub fn assess(scenario: &Scenario, k_aggr: f64) -> Assessment {
     let mut checks = [
         start_airspeed(sc),
         cruise_airspeed(sc),
+        desired_airspeed(sc, &d),
         final_airspeed(sc, &d),
         descent(sc, &d, k_aggr),
         descent_in_wind(sc, &d),

@@ -29,6 +29,7 @@ fn the_checks_are_in_kind_order() {
     let kinds = [
         CheckKind::StartAirspeed,
         CheckKind::CruiseAirspeed,
+        CheckKind::DesiredAirspeed,
         CheckKind::FinalAirspeed,
         CheckKind::Descent,
         CheckKind::DescentInWind,
@@ -195,6 +196,47 @@ fn turn90_passes_with_its_forced_start_and_its_lagging_turn_as_warnings() {
     assert_eq!(planned.segment, Some(1));
     assert!((planned.fix[1] - libm::sqrt(3.0 * 35.0)).abs() < 1e-9);
     assert_eq!(check(&a, CheckKind::UgvCurves).verdict, Verdict::Pass);
+}
+
+/// The desired curve's airspeed: turn90's start is its worst knot (the
+/// cruise into the headwind); with the road-limited desired speed the
+/// 35 m turn, at 9.17 m/s of ground speed, is worse: below `v_min`.
+#[test]
+fn the_desired_airspeed_finds_the_knot_the_uav_cannot_fly_over_the_ugv() {
+    let sc = Scenario::turn90();
+    let a = assess(&sc, 0.5);
+    let (desired, cruise) = (
+        check(&a, CheckKind::DesiredAirspeed),
+        check(&a, CheckKind::CruiseAirspeed),
+    );
+    assert_eq!(desired.verdict, Verdict::Warning);
+    assert!(
+        (desired.value - cruise.value).abs() < 1e-9,
+        "{desired:?} {cruise:?}"
+    );
+    assert_eq!(desired.segment, Some(0));
+    let mut limited = sc;
+    limited.desired_speed = crate::scenario::DesiredSpeed::RoadLimited;
+    let d = check(&assess(&limited, 0.5), CheckKind::DesiredAirspeed);
+    // the worst knot is at the turn's exit: the limit holds for half the
+    // transition beyond the arc, and the course is now east, downwind
+    assert_eq!((d.verdict, d.segment), (Verdict::Warning, Some(2)), "{d:?}");
+    assert!(d.value < sc.limits.airspeed_min, "{d:?}");
+    // the slowest knot flies the arc's limit, sqrt(0.8 a_max r); its fix
+    // is the ground speed of v_min there, in the wind, and more
+    let v_arc = libm::sqrt(0.8 * 3.0 * 35.0);
+    assert!(d.fix[0] > v_arc && d.fix[1] > d.fix[0], "{d:?}");
+    let (dm, _, s) = limited.descent(0.5).speed_height_arc_length(0.0);
+    assert!(dm > v_arc && s == 0.0);
+    // a wind that makes every knot fly: the straight scenario passes
+    for k in [0.0, 0.5, 1.0] {
+        let c = check(
+            &assess(&Scenario::straight(), k),
+            CheckKind::DesiredAirspeed,
+        );
+        assert_eq!(c.verdict, Verdict::Pass, "{k}: {c:?}");
+        assert!(c.value >= 12.0 && c.value <= 20.0);
+    }
 }
 
 #[test]
