@@ -66,14 +66,6 @@ pub struct Progress {
     pub distance: f64,
 }
 
-/// A road-limited desired curve's limit and its progress every
-/// [`ANCHOR_INTERVAL`] from time 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Limited {
-    limit: RoadSpeedLimit,
-    anchors: [Progress; ANCHORS],
-}
-
 /// The descent that the aggressiveness index selects (model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Descent {
@@ -93,7 +85,9 @@ pub struct Descent {
     pub rendezvous_time: f64,
     /// Desired deceleration rate `a = (v_f - v0) / s_r` \[1/s\].
     rate: f64,
-    limited: Option<Limited>,
+    /// A road-limited curve's progress every [`ANCHOR_INTERVAL`] from
+    /// time 0 (its limit is `spec.speed_limit`).
+    anchors: Option<[Progress; ANCHORS]>,
 }
 
 impl Descent {
@@ -119,7 +113,7 @@ impl Descent {
             s_r,
             rendezvous_time,
             rate,
-            limited: None,
+            anchors: None,
         };
         if let Some(limit) = spec.speed_limit.filter(|l| !l.is_empty()) {
             d.limit_by(limit);
@@ -146,7 +140,12 @@ impl Descent {
             *slot = p;
         }
         self.rendezvous_time = t_r - self.spec.t_m;
-        self.limited = Some(Limited { limit, anchors });
+        self.anchors = Some(anchors);
+    }
+
+    /// The road's limit and the stored points of a road-limited curve.
+    fn limited(&self) -> Option<(&RoadSpeedLimit, &[Progress; ANCHORS])> {
+        Some((self.spec.speed_limit.as_ref()?, self.anchors.as_ref()?))
     }
 
     /// model.md §7's desired speed \[m/s\] at time `t` \[s\] and distance
@@ -193,7 +192,7 @@ impl Descent {
     /// The desired curve's progress at time `t` \[s\]: closed form (model.md
     /// §7), or integrated from the anchor before `t` under the road's limit.
     pub fn progress(&self, t: f64) -> Progress {
-        let Some(lim) = &self.limited else {
+        let Some((limit, anchors)) = self.limited() else {
             return Progress {
                 arc_length: self.closed_arc_length(t),
                 distance: self.closed_distance(t),
@@ -206,7 +205,7 @@ impl Descent {
             };
         }
         if t <= 0.0 {
-            let v = self.limited_speed(&lim.limit, 0.0, Progress::default());
+            let v = self.limited_speed(limit, 0.0, Progress::default());
             return Progress {
                 arc_length: v * if t < 0.0 { t } else { 0.0 },
                 distance: 0.0,
@@ -219,11 +218,11 @@ impl Descent {
             ANCHORS - 1
         };
         let t_i = i as f64 * ANCHOR_INTERVAL;
-        let p_i = lim.anchors.get(i).copied().unwrap_or_default();
+        let p_i = anchors.get(i).copied().unwrap_or_default();
         let span = t - t_i;
         if span > ANCHOR_INTERVAL {
             // beyond the table: on at the last speed
-            let v = self.limited_speed(&lim.limit, t_i, p_i);
+            let v = self.limited_speed(limit, t_i, p_i);
             return self.moved(t_i, p_i, span, v);
         }
         // the anchors' own sub-steps, then the part of one: every time
@@ -236,7 +235,7 @@ impl Descent {
             if rest <= 0.0 {
                 break;
             }
-            p = self.substep(&lim.limit, t_j, p, if rest < h { rest } else { h });
+            p = self.substep(limit, t_j, p, if rest < h { rest } else { h });
         }
         p
     }
@@ -262,12 +261,12 @@ impl Descent {
     /// Desired speed `v_d` \[m/s\], height `e_z,d` \[m\] and UGV arc length
     /// `s_d` \[m\] at time `t` \[s\].
     pub fn speed_height_arc_length(&self, t: f64) -> (f64, f64, f64) {
-        let Some(lim) = &self.limited else {
+        let Some((limit, _)) = self.limited() else {
             let (v, z) = self.closed_speed_height(t);
             return (v, z, self.closed_arc_length(t));
         };
         let p = self.progress(t);
-        let v = self.limited_speed(&lim.limit, t, p);
+        let v = self.limited_speed(limit, t, p);
         let z = if p.distance < self.s_r {
             self.spec.z0 - p.distance * libm::sin(self.gamma_d)
         } else {
