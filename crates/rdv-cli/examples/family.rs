@@ -93,8 +93,10 @@ fn parse() -> Result<Args, String> {
                 a.max_iter = Some(n);
             }
             "--desired" => {
-                a.desired = DesiredCurve::from_name(&value)
-                    .ok_or(format!("{flag} {value}: paper or flyable"))?;
+                a.desired = DesiredCurve::from_name(&value).ok_or_else(|| {
+                    let names: Vec<_> = DesiredCurve::ALL.iter().map(|d| d.name()).collect();
+                    format!("{flag} {value}: one of {}", names.join(", "))
+                })?;
             }
             // the scenario files' names for it (`solver.initial`)
             "--initial" => {
