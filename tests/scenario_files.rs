@@ -148,11 +148,18 @@ fn the_desired_speed_key_defaults_to_the_descent_and_names_its_refusals() {
         back.to_core().unwrap().0.desired_speed,
         DesiredSpeed::RoadLimited
     );
+    let led = ScenarioFile::parse(&text.replace("road_limited", "vehicle_limited"), "led");
+    assert_eq!(
+        led.unwrap().to_core().unwrap().0.desired_speed,
+        DesiredSpeed::VehicleLimited
+    );
     let e = ScenarioFile::parse(&text.replace("road_limited", "fast"), "bad").unwrap_err();
     assert_eq!(e.exit_code(), 2);
     let msg = e.to_string();
     assert!(
-        msg.contains("desired_speed") && msg.contains("road_limited"),
+        msg.contains("desired_speed")
+            && msg.contains("road_limited")
+            && msg.contains("vehicle_limited"),
         "{msg}"
     );
     // the road-limited curve is integrated over 1024 s

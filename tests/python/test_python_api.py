@@ -164,6 +164,8 @@ def test_scenario_api():
     assert sc.desired_speed == "descent"
     limited = text.replace("final_speed_m_s = 13.8", 'final_speed_m_s = 13.8\ndesired_speed = "road_limited"')
     assert rdv.Scenario.from_toml(limited).desired_speed == "road_limited"
+    led = limited.replace("road_limited", "vehicle_limited")
+    assert rdv.Scenario.from_toml(led).desired_speed == "vehicle_limited"
     with pytest.raises(rdv.ScenarioError, match="desired_speed"):
         rdv.Scenario.from_toml(limited.replace("road_limited", "fast"))
     again = rdv.Scenario.from_toml(sc.to_toml())

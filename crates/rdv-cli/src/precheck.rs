@@ -68,11 +68,11 @@ fn describe_flight(sc: &Scenario, k_aggr: f64, c: &Check) -> String {
             "desired airspeed within {airspeeds} to the rendezvous (nearest a limit: {v:.1} m/s)"
         ),
         CheckKind::DesiredAirspeed => format!(
-            "{}the desired curve asks an airspeed of {v:.1} m/s (level flight over the desired UGV, in the wind), outside {airspeeds}: the UAV cannot fly over the UGV there, and the plan leads, trails or weaves; a desired ground speed {} there would fly{}",
+            "{}the desired curve asks an airspeed of {v:.1} m/s (level flight at the UAV's desired ground speed, in the wind), outside {airspeeds}: the UAV cannot fly its desired curve there, and the plan leads, trails or weaves; a desired ground speed {} there would fly{}",
             c.segment.map_or(String::new(), |i| format!("ugv.path[{i}]: ")),
             range(c.fix, "m/s"),
             if sc.desired_speed == DesiredSpeed::RoadLimited && v < lo {
-                " (manoeuvre.desired_speed = \"road_limited\" slows it for the road's curves)"
+                " (manoeuvre.desired_speed = \"road_limited\" slows it for the road's curves; \"vehicle_limited\" lets the UAV lead the UGV there)"
             } else {
                 ""
             }

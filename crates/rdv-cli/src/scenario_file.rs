@@ -255,7 +255,9 @@ pub struct ManoeuvreSection {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub glide_airspeed_m_s: Option<f64>,
     /// The desired speed's rule (default `descent`, model.md §7;
-    /// `road_limited`: never above the road's speed limit, docs/envelope.md).
+    /// `road_limited`: never above the road's speed limit; `vehicle_limited`:
+    /// that, and the UAV's ground speed held to flyable airspeeds, leading
+    /// or trailing the UGV; docs/envelope.md).
     #[serde(default, skip_serializing_if = "DesiredSpeedRule::is_default")]
     pub desired_speed: DesiredSpeedRule,
 }
@@ -268,6 +270,7 @@ pub enum DesiredSpeedRule {
     #[default]
     Descent,
     RoadLimited,
+    VehicleLimited,
 }
 
 impl DesiredSpeedRule {
@@ -281,6 +284,7 @@ impl From<DesiredSpeedRule> for DesiredSpeed {
         match s {
             DesiredSpeedRule::Descent => Self::Descent,
             DesiredSpeedRule::RoadLimited => Self::RoadLimited,
+            DesiredSpeedRule::VehicleLimited => Self::VehicleLimited,
         }
     }
 }

@@ -35,13 +35,15 @@ pub enum CheckKind {
     /// start, in the wind \[m/s\]: outside the limits the plan cannot follow
     /// the desired curve and lags it (a warning). `fix`: the range of `v0`.
     CruiseAirspeed,
-    /// The airspeed of level flight at the desired speed along the road, in
-    /// the wind, at every knot from the start to the predicted rendezvous
-    /// \[m/s\]: the UAV over the desired UGV. Outside the limits the UAV
-    /// cannot fly over the UGV there, and the plan leads, trails or weaves
-    /// (a warning): a tailwind over a UGV slowed for an arc
-    /// ([`DesiredSpeed::RoadLimited`](crate::scenario::DesiredSpeed)), or a
-    /// cruise out of the limits. `value`: the knot's airspeed farthest
+    /// The airspeed of level flight at the UAV's desired ground speed along
+    /// the road, in the wind, at every knot from the start to the
+    /// predicted rendezvous \[m/s\]: the UAV over the desired UGV, or its
+    /// own speed with a lead
+    /// ([`DesiredSpeed::VehicleLimited`](crate::scenario::DesiredSpeed)).
+    /// Outside the limits the UAV cannot fly its desired curve there, and
+    /// the plan leads, trails or weaves (a warning): a tailwind over a UGV
+    /// slowed for an arc ([`DesiredSpeed::RoadLimited`](crate::scenario::DesiredSpeed)),
+    /// or a cruise out of the limits. `value`: the knot's airspeed farthest
     /// outside the limits (or nearest them); `segment`: the path segment
     /// there; `fix`: the range of desired ground speed there that flies.
     DesiredAirspeed,
@@ -242,7 +244,9 @@ fn desired_airspeed(sc: &Scenario, d: &Descent) -> Check {
         } else {
             t_end * k as f64 / n as f64
         };
-        let (v, _, s) = d.speed_height_arc_length(t);
+        // the UAV's desired ground speed: the UGV's, or its own with a lead
+        let p = d.point(t);
+        let (v, s) = (p.uav_speed, p.arc_length);
         let chi = sc.path.heading_at(s);
         let va = air_data(v, chi, 0.0, &sc.wind).airspeed;
         let margin = (va - allowed[0]).min(allowed[1] - va);
@@ -376,7 +380,7 @@ fn steepest_sink(sc: &Scenario) -> f64 {
     best
 }
 
-fn height_loss(sc: &Scenario, k_aggr: f64) -> Check {
+fn height_loss(sc: &Scenario, d: &Descent) -> Check {
     let g = sc.uav.gravity;
     let a = &sc.uav0;
     // speeding up to the fastest ground speed, v_max downwind, turns
@@ -385,7 +389,7 @@ fn height_loss(sc: &Scenario, k_aggr: f64) -> Check {
     let absorbed = (0.5 * (vmax * vmax - a.speed * a.speed) / g).max(0.0);
     let to_lose = -a.position[2] - absorbed;
     let sink = steepest_sink(sc);
-    let t = sc.horizon_time(k_aggr);
+    let t = sc.horizon_time_for(d);
     let can = if sink > 0.0 { t * sink } else { 0.0 };
     let need = if sink > 0.0 {
         to_lose / sink
@@ -402,8 +406,8 @@ fn height_loss(sc: &Scenario, k_aggr: f64) -> Check {
     }
 }
 
-fn horizon(sc: &Scenario, d: &Descent, k_aggr: f64) -> Check {
-    let t = sc.horizon_time(k_aggr);
+fn horizon(sc: &Scenario, d: &Descent) -> Check {
+    let t = sc.horizon_time_for(d);
     let need = sc.t_m + d.rendezvous_time + HORIZON_MARGIN;
     let allowed = [need, f64::INFINITY];
     let fix = match sc.horizon {
@@ -549,7 +553,7 @@ fn path_length(sc: &Scenario, d: &Descent, t_end: f64) -> Check {
 pub fn assess(scenario: &Scenario, k_aggr: f64) -> Assessment {
     let sc = scenario;
     let d = sc.descent(k_aggr);
-    let t_end = sc.horizon_time(k_aggr);
+    let t_end = sc.horizon_time_for(&d);
     let mut checks = [
         start_airspeed(sc),
         cruise_airspeed(sc),
@@ -557,8 +561,8 @@ pub fn assess(scenario: &Scenario, k_aggr: f64) -> Assessment {
         final_airspeed(sc, &d),
         descent(sc, &d, k_aggr),
         descent_in_wind(sc, &d),
-        height_loss(sc, k_aggr),
-        horizon(sc, &d, k_aggr),
+        height_loss(sc, &d),
+        horizon(sc, &d),
         ugv_start(sc),
         ugv_curves(sc),
         ugv_planned_speed(sc, &d, t_end),

@@ -1,14 +1,16 @@
 //! Trims, the aggressiveness index and the desired curve `(x_d(t), u_d(t))`
 //! of model.md §7.
 
+use crate::lead::UavSpeedBand;
 use crate::model::{state, Model, NU, NX};
 use crate::params::Uav;
 use crate::road_speed::RoadSpeedLimit;
 use crate::wind::air_data;
 
-/// Interval \[s\] between the stored points of a road-limited desired curve.
+/// Interval \[s\] between the stored points of an integrated desired curve
+/// (road-limited or with the UAV's lead).
 pub const ANCHOR_INTERVAL: f64 = 4.0;
-/// Stored points of a road-limited desired curve: it is integrated over
+/// Stored points of an integrated desired curve: it is integrated over
 /// its first `ANCHORS * ANCHOR_INTERVAL` = 1024 s, and continues at its
 /// last speed beyond.
 pub const ANCHORS: usize = 256;
@@ -55,6 +57,9 @@ pub struct DescentSpec {
     /// The road's speed limit on the desired speed (`None`: model.md §7's
     /// closed form, [`DesiredSpeed`](crate::scenario::DesiredSpeed)).
     pub speed_limit: Option<RoadSpeedLimit>,
+    /// The UAV's flyable ground speeds, by which it leads or trails the UGV
+    /// (`None`: the UAV over the UGV, model.md §7; [`crate::lead`]).
+    pub uav_band: Option<UavSpeedBand>,
 }
 
 /// How far the desired curve has come at one time.
@@ -64,6 +69,34 @@ pub struct Progress {
     pub arc_length: f64,
     /// Distance flown since `t_m`, `sigma` \[m\].
     pub distance: f64,
+    /// Desired UAV lead, the longitudinal error `e_x` \[m\] ([`crate::lead`]).
+    pub lead: f64,
+}
+
+/// The desired curve at one time, beyond its zero errors (model.md §7).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DesiredPoint {
+    /// Desired UGV speed `v_G` \[m/s\].
+    pub ugv_speed: f64,
+    /// Desired UAV ground speed `v_A = v_G + e_v` \[m/s\] (the UGV's
+    /// without a lead).
+    pub uav_speed: f64,
+    /// Desired height `e_z,d` \[m\] (negative, NED).
+    pub height: f64,
+    /// Desired UGV arc length `s_d` \[m\].
+    pub arc_length: f64,
+    /// Desired lead `e_x` \[m\] (0 without a lead).
+    pub lead: f64,
+}
+
+/// Where an evaluation of an integrated desired curve left off: a full
+/// sub-step of a stored interval and the progress there
+/// ([`Descent::progress_from`]). The default is nowhere.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CurveCursor {
+    anchor: Option<usize>,
+    step: usize,
+    at: Progress,
 }
 
 /// The descent that the aggressiveness index selects (model.md §7).
@@ -85,8 +118,8 @@ pub struct Descent {
     pub rendezvous_time: f64,
     /// Desired deceleration rate `a = (v_f - v0) / s_r` \[1/s\].
     rate: f64,
-    /// A road-limited curve's progress every [`ANCHOR_INTERVAL`] from
-    /// time 0 (its limit is `spec.speed_limit`).
+    /// An integrated curve's progress every [`ANCHOR_INTERVAL`] from
+    /// time 0 (under `spec.speed_limit` and `spec.uav_band`).
     anchors: Option<[Progress; ANCHORS]>,
 }
 
@@ -115,15 +148,28 @@ impl Descent {
             rate,
             anchors: None,
         };
-        if let Some(limit) = spec.speed_limit.filter(|l| !l.is_empty()) {
-            d.limit_by(limit);
+        let road = spec.speed_limit.filter(|l| !l.is_empty());
+        if road.is_some() || spec.uav_band.is_some() {
+            d.integrate();
         }
         d
     }
 
-    /// Integrates the desired curve under `limit` from time 0 to the last
-    /// anchor, and the rendezvous time where its distance reaches `s_r`.
-    fn limit_by(&mut self, limit: RoadSpeedLimit) {
+    /// Integrates the desired curve under the road's limit and the UAV's
+    /// band from time 0 to the last anchor, and the rendezvous time where
+    /// its distance reaches `s_r`.
+    fn integrate(&mut self) {
+        // the UGV's curve, and its rendezvous time, do not depend on the
+        // lead; the lead's envelope closes at that time
+        let band = self.spec.uav_band.take();
+        self.integrate_pass();
+        if band.is_some() {
+            self.spec.uav_band = band;
+            self.integrate_pass();
+        }
+    }
+
+    fn integrate_pass(&mut self) {
         let mut anchors = [Progress::default(); ANCHORS];
         let h = ANCHOR_INTERVAL / SUBSTEPS as f64;
         let (mut p, mut t_r) = (Progress::default(), f64::INFINITY);
@@ -131,7 +177,7 @@ impl Descent {
             let t0 = (i - 1) as f64 * ANCHOR_INTERVAL;
             for j in 0..SUBSTEPS {
                 let t = t0 + j as f64 * h;
-                let next = self.substep(&limit, t, p, h);
+                let next = self.substep(t, p, h);
                 if p.distance < self.s_r && next.distance >= self.s_r {
                     t_r = t + h * (self.s_r - p.distance) / (next.distance - p.distance);
                 }
@@ -141,11 +187,6 @@ impl Descent {
         }
         self.rendezvous_time = t_r - self.spec.t_m;
         self.anchors = Some(anchors);
-    }
-
-    /// The road's limit and the stored points of a road-limited curve.
-    fn limited(&self) -> Option<(&RoadSpeedLimit, &[Progress; ANCHORS])> {
-        Some((self.spec.speed_limit.as_ref()?, self.anchors.as_ref()?))
     }
 
     /// model.md §7's desired speed \[m/s\] at time `t` \[s\] and distance
@@ -160,55 +201,81 @@ impl Descent {
         }
     }
 
-    fn limited_speed(&self, limit: &RoadSpeedLimit, t: f64, p: Progress) -> f64 {
-        let v = self.descent_speed(t, p.distance);
-        let cap = limit.speed(p.arc_length);
-        if cap < v {
-            cap
-        } else {
-            v
+    /// The desired UGV and UAV ground speeds \[m/s\] at time `t` \[s\] and
+    /// progress `p`: the descent's speed under the road's limit, and the
+    /// UAV's held to its band.
+    fn speeds(&self, t: f64, p: Progress) -> (f64, f64) {
+        let mut v = self.descent_speed(t, p.distance);
+        if let Some(limit) = &self.spec.speed_limit {
+            let cap = limit.speed(p.arc_length);
+            if cap < v {
+                v = cap;
+            }
+        }
+        match &self.spec.uav_band {
+            Some(band) => {
+                let remaining = self.spec.t_m + self.rendezvous_time - t;
+                (v, band.uav_speed(v, p.lead, p.arc_length, remaining))
+            }
+            None => (v, v),
         }
     }
 
-    /// `p` moved on by `h` \[s\] at speed `v` from time `t`; the distance
-    /// counts only the part after `t_m`.
-    fn moved(&self, t: f64, p: Progress, h: f64, v: f64) -> Progress {
+    /// `p` moved on by `h` \[s\] at the speeds `(v_G, v_A)` from time `t`;
+    /// the distance counts only the part after `t_m`.
+    fn moved(&self, t: f64, p: Progress, h: f64, (v, v_a): (f64, f64)) -> Progress {
         let from = if t > self.spec.t_m { t } else { self.spec.t_m };
         let after = t + h - from;
         Progress {
             arc_length: p.arc_length + h * v,
             distance: p.distance + if after > 0.0 { after * v } else { 0.0 },
+            lead: p.lead + h * (v_a - v),
         }
     }
 
-    /// One midpoint-rule step of `h` \[s\] from `(t, p)` under `limit`.
-    fn substep(&self, limit: &RoadSpeedLimit, t: f64, p: Progress, h: f64) -> Progress {
-        let v1 = self.limited_speed(limit, t, p);
+    /// One midpoint-rule step of `h` \[s\] from `(t, p)`.
+    fn substep(&self, t: f64, p: Progress, h: f64) -> Progress {
+        let v1 = self.speeds(t, p);
         let mid = self.moved(t, p, 0.5 * h, v1);
-        let v2 = self.limited_speed(limit, t + 0.5 * h, mid);
+        let v2 = self.speeds(t + 0.5 * h, mid);
         self.moved(t, p, h, v2)
     }
 
     /// The desired curve's progress at time `t` \[s\]: closed form (model.md
-    /// §7), or integrated from the anchor before `t` under the road's limit.
+    /// §7), or integrated from the anchor before `t` under the road's limit
+    /// and the UAV's band.
     pub fn progress(&self, t: f64) -> Progress {
-        let Some((limit, anchors)) = self.limited() else {
+        self.progress_from(&mut CurveCursor::default(), t)
+    }
+
+    /// [`Descent::progress`], integrating on from `cursor` where it is
+    /// before `t` on the same stored interval, and leaving it at the last
+    /// full sub-step before `t`: at increasing times each query costs a
+    /// few sub-steps, not up to a whole interval's. The same bits as
+    /// `progress(t)`.
+    pub fn progress_from(&self, cursor: &mut CurveCursor, t: f64) -> Progress {
+        let Some(anchors) = &self.anchors else {
             return Progress {
                 arc_length: self.closed_arc_length(t),
                 distance: self.closed_distance(t),
+                lead: 0.0,
             };
         };
         if t.is_nan() {
             return Progress {
                 arc_length: f64::NAN,
                 distance: f64::NAN,
+                lead: f64::NAN,
             };
         }
         if t <= 0.0 {
-            let v = self.limited_speed(limit, 0.0, Progress::default());
+            // before the start: the start's speeds, held
+            let v = self.speeds(0.0, Progress::default());
+            let before = if t < 0.0 { t } else { 0.0 };
             return Progress {
-                arc_length: v * if t < 0.0 { t } else { 0.0 },
+                arc_length: v.0 * before,
                 distance: 0.0,
+                lead: (v.1 - v.0) * before,
             };
         }
         let i = libm::floor(t / ANCHOR_INTERVAL);
@@ -221,23 +288,37 @@ impl Descent {
         let p_i = anchors.get(i).copied().unwrap_or_default();
         let span = t - t_i;
         if span > ANCHOR_INTERVAL {
-            // beyond the table: on at the last speed
-            let v = self.limited_speed(limit, t_i, p_i);
+            // beyond the table: on at the last speeds
+            let v = self.speeds(t_i, p_i);
             return self.moved(t_i, p_i, span, v);
         }
         // the anchors' own sub-steps, then the part of one: every time
-        // between two sub-steps shares the steps before it
+        // between two sub-steps shares the full steps before it, and the
+        // cursor keeps them if it has taken none that `t` would not
         let h = ANCHOR_INTERVAL / SUBSTEPS as f64;
-        let mut p = p_i;
-        for j in 0..SUBSTEPS {
-            let t_j = t_i + j as f64 * h;
-            let rest = t - t_j;
-            if rest <= 0.0 {
-                break;
-            }
-            p = self.substep(limit, t_j, p, if rest < h { rest } else { h });
+        let c = cursor;
+        let last = c.step.checked_sub(1).map(|j| t_i + j as f64 * h);
+        if c.anchor != Some(i) || last.is_some_and(|t_j| t - t_j < h) {
+            *c = CurveCursor {
+                anchor: Some(i),
+                step: 0,
+                at: p_i,
+            };
         }
-        p
+        while c.step < SUBSTEPS {
+            let t_j = t_i + c.step as f64 * h;
+            let rest = t - t_j;
+            if rest < h {
+                return if rest > 0.0 {
+                    self.substep(t_j, c.at, rest)
+                } else {
+                    c.at
+                };
+            }
+            c.at = self.substep(t_j, c.at, h);
+            c.step += 1;
+        }
+        c.at
     }
 
     /// Distance flown since `t_m` \[m\] at time `t` \[s\] (0 before `t_m`).
@@ -258,21 +339,44 @@ impl Descent {
         }
     }
 
-    /// Desired speed `v_d` \[m/s\], height `e_z,d` \[m\] and UGV arc length
-    /// `s_d` \[m\] at time `t` \[s\].
-    pub fn speed_height_arc_length(&self, t: f64) -> (f64, f64, f64) {
-        let Some((limit, _)) = self.limited() else {
+    /// The desired curve at time `t` \[s\] (model.md §7).
+    pub fn point(&self, t: f64) -> DesiredPoint {
+        self.point_from(&mut CurveCursor::default(), t)
+    }
+
+    /// [`Descent::point`] from `cursor` ([`Descent::progress_from`]).
+    pub fn point_from(&self, cursor: &mut CurveCursor, t: f64) -> DesiredPoint {
+        if self.anchors.is_none() {
             let (v, z) = self.closed_speed_height(t);
-            return (v, z, self.closed_arc_length(t));
-        };
-        let p = self.progress(t);
-        let v = self.limited_speed(limit, t, p);
+            return DesiredPoint {
+                ugv_speed: v,
+                uav_speed: v,
+                height: z,
+                arc_length: self.closed_arc_length(t),
+                lead: 0.0,
+            };
+        }
+        let p = self.progress_from(cursor, t);
+        let (v, v_a) = self.speeds(t, p);
         let z = if p.distance < self.s_r {
             self.spec.z0 - p.distance * libm::sin(self.gamma_d)
         } else {
             0.0
         };
-        (v, z, p.arc_length)
+        DesiredPoint {
+            ugv_speed: v,
+            uav_speed: v_a,
+            height: z,
+            arc_length: p.arc_length,
+            lead: p.lead,
+        }
+    }
+
+    /// Desired UGV speed `v_d` \[m/s\], height `e_z,d` \[m\] and UGV arc
+    /// length `s_d` \[m\] at time `t` \[s\].
+    pub fn speed_height_arc_length(&self, t: f64) -> (f64, f64, f64) {
+        let d = self.point(t);
+        (d.ugv_speed, d.height, d.arc_length)
     }
 
     /// Desired speed `v_d` \[m/s\] and height `e_z,d` \[m\] at time `t` \[s\].
@@ -307,16 +411,25 @@ impl Descent {
     }
 }
 
-/// The desired state and input at time `t` \[s\] (model.md §7): zero errors, the
-/// desired speed and height, and the level-flight trim at the desired airspeed.
-pub fn desired(model: &Model, descent: &Descent, t: f64) -> ([f64; NX], [f64; NU]) {
-    let (v_d, ez_d, s_d) = descent.speed_height_arc_length(t);
+/// The desired state and input at time `t` \[s\] (model.md §7): zero errors
+/// (but the UAV's lead and its speed error, if any), the desired speed and
+/// height, and the level-flight trim at the desired UAV's airspeed;
+/// `cursor` as in [`Descent::point_from`].
+pub fn desired(
+    model: &Model,
+    descent: &Descent,
+    cursor: &mut CurveCursor,
+    t: f64,
+) -> ([f64; NX], [f64; NU]) {
+    let d = descent.point_from(cursor, t);
     let mut x = [0.0; NX];
-    x[state::EZ] = ez_d;
-    x[state::VG] = v_d;
-    x[state::SG] = s_d;
-    let chi = model.path.heading_at(s_d);
-    let air = air_data(v_d, chi, 0.0, &model.wind);
+    x[state::EX] = d.lead;
+    x[state::EZ] = d.height;
+    x[state::EV] = d.uav_speed - d.ugv_speed;
+    x[state::VG] = d.ugv_speed;
+    x[state::SG] = d.arc_length;
+    let chi = model.path.heading_at(d.arc_length);
+    let air = air_data(d.uav_speed, chi, 0.0, &model.wind);
     let (thrust, cl) = trim(&model.uav, air.airspeed, 0.0);
     (x, [thrust, 0.0, cl, 0.0])
 }

@@ -48,6 +48,7 @@ pub mod barrier;
 pub mod constraints;
 pub mod desired;
 pub mod initial;
+pub mod lead;
 pub mod model;
 pub mod onboard;
 #[cfg(feature = "parallel")]

@@ -6,7 +6,7 @@
 use crate::ad::{Colouring, Dual, Scalar};
 use crate::barrier::{relaxed_log_slopes, relaxed_log_split, reshape, NegLogSum};
 use crate::constraints::{scaled, ConstraintInfo, CONSTRAINTS, NC};
-use crate::desired::{desired, Descent};
+use crate::desired::{desired, CurveCursor, Descent};
 use crate::model::{input, state, Model, UavState, NU, NX, NXU};
 use crate::params::Limits;
 use crate::rk4::{seed_coordinates, stack, HessXU, Input, State};
@@ -209,19 +209,19 @@ impl Problem {
     /// Builds the problem for `scenario` and aggressiveness index `k_aggr`,
     /// rejecting any non-finite or out-of-range input with the field named.
     pub fn new(scenario: &Scenario, k_aggr: f64) -> Result<Self, InputError> {
-        crate::validate::scenario(scenario, k_aggr)?;
+        let descent = crate::validate::scenario_descent(scenario, k_aggr)?;
         let model = scenario.model();
         let x0 = State::from(model.to_error(&scenario.uav0, &scenario.ugv0()));
         Ok(Self {
             model,
             limits: scenario.limits,
-            descent: scenario.descent(k_aggr),
+            descent,
             weights: scenario.weights,
             uav0: scenario.uav0,
             ugv_speed0: scenario.ugv_speed0,
             dt: scenario.dt,
             start_time: 0.0,
-            steps: scenario.steps(k_aggr),
+            steps: scenario.steps_for(&descent),
             x0,
         })
     }
@@ -273,7 +273,14 @@ impl Problem {
 
     /// Desired state and input at knot time `t` \[s\] (model.md §7).
     pub fn desired(&self, t: f64) -> (State, Input) {
-        let (x, u) = desired(&self.model, &self.descent, t);
+        self.desired_from(&mut CurveCursor::default(), t)
+    }
+
+    /// [`Problem::desired`] from `cursor`: at increasing times, each
+    /// integrates on from the last ([`Descent::progress_from`]); the same
+    /// bits.
+    pub fn desired_from(&self, cursor: &mut CurveCursor, t: f64) -> (State, Input) {
+        let (x, u) = desired(&self.model, &self.descent, cursor, t);
         (State::from(x), Input::from(u))
     }
 

@@ -3,6 +3,7 @@
 //! paper's two scenarios as presets.
 
 use crate::desired::{Descent, DescentSpec};
+use crate::lead::UavSpeedBand;
 use crate::model::{Model, UavState, UgvState, NU, NX};
 use crate::params::{Limits, Uav};
 use crate::path::{Path, PathError, Segment};
@@ -65,17 +66,27 @@ pub enum DesiredSpeed {
     /// inside its friction circle; the desired arc length and descent follow
     /// the slower speed (integrated, no longer closed form).
     RoadLimited,
+    /// [`DesiredSpeed::RoadLimited`] for the UGV, and the UAV's desired
+    /// ground speed held to the airspeeds it can fly along the road
+    /// ([`UavSpeedBand`]): it leads or trails the UGV where the UGV's speed
+    /// is not flyable, and closes the gap after ([`crate::lead`]).
+    VehicleLimited,
 }
 
 impl DesiredSpeed {
     /// Every desired speed, in a fixed order.
-    pub const ALL: [DesiredSpeed; 2] = [DesiredSpeed::Descent, DesiredSpeed::RoadLimited];
+    pub const ALL: [DesiredSpeed; 3] = [
+        DesiredSpeed::Descent,
+        DesiredSpeed::RoadLimited,
+        DesiredSpeed::VehicleLimited,
+    ];
 
     /// Its name in scenario files and Python.
     pub fn name(self) -> &'static str {
         match self {
             DesiredSpeed::Descent => "descent",
             DesiredSpeed::RoadLimited => "road_limited",
+            DesiredSpeed::VehicleLimited => "vehicle_limited",
         }
     }
 
@@ -156,25 +167,40 @@ impl Scenario {
                 glide_airspeed: self.glide_airspeed,
                 speed_limit: match self.desired_speed {
                     DesiredSpeed::Descent => None,
-                    DesiredSpeed::RoadLimited => {
+                    DesiredSpeed::RoadLimited | DesiredSpeed::VehicleLimited => {
                         Some(RoadSpeedLimit::new(&self.path, self.limits.ugv_accel_max))
                     }
                 },
+                uav_band: (self.desired_speed == DesiredSpeed::VehicleLimited).then(|| {
+                    let l = &self.limits;
+                    UavSpeedBand::new(&self.path, &self.wind, l.airspeed_min, l.airspeed_max)
+                }),
             },
         )
     }
 
     /// The horizon `T` \[s\] for `k_aggr` (model.md §7).
     pub fn horizon_time(&self, k_aggr: f64) -> f64 {
+        self.horizon_time_for(&self.descent(k_aggr))
+    }
+
+    /// The horizon `T` \[s\] for the descent `descent` of this scenario
+    /// (an integrated descent is built once, then asked).
+    pub fn horizon_time_for(&self, descent: &Descent) -> f64 {
         match self.horizon {
             Horizon::Fixed(t) => t,
-            Horizon::Tail(tail) => self.t_m + self.descent(k_aggr).rendezvous_time + tail,
+            Horizon::Tail(tail) => self.t_m + descent.rendezvous_time + tail,
         }
     }
 
     /// Number of steps `N = ceil(T / dt)` (model.md §7); 0 if not finite.
     pub fn steps(&self, k_aggr: f64) -> usize {
-        let n = libm::ceil(self.horizon_time(k_aggr) / self.dt - 1e-9);
+        self.steps_for(&self.descent(k_aggr))
+    }
+
+    /// Number of steps `N` for the descent `descent` of this scenario.
+    pub fn steps_for(&self, descent: &Descent) -> usize {
+        let n = libm::ceil(self.horizon_time_for(descent) / self.dt - 1e-9);
         if (0.0..1e9).contains(&n) {
             n as usize
         } else {

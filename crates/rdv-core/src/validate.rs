@@ -3,7 +3,7 @@
 //! that nothing non-finite or out of range reaches the solver, and every
 //! rejection names the field, its value and what is allowed.
 
-use crate::desired::{ANCHORS, ANCHOR_INTERVAL};
+use crate::desired::{Descent, ANCHORS, ANCHOR_INTERVAL};
 use crate::params::Limits;
 use crate::scenario::{DesiredSpeed, Horizon, Scenario};
 
@@ -91,6 +91,12 @@ fn below_right_angle(field: &'static str, v: f64, allowed: &'static str) -> Resu
 
 /// Validates every number of a scenario and an aggressiveness index.
 pub fn scenario(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
+    scenario_descent(sc, k_aggr).map(|_| ())
+}
+
+/// [`scenario`], returning the descent `k_aggr` selects (built once: an
+/// integrated descent takes milliseconds).
+pub fn scenario_descent(sc: &Scenario, k_aggr: f64) -> Result<Descent, InputError> {
     check(
         "k_aggr",
         k_aggr,
@@ -171,29 +177,31 @@ pub fn scenario(sc: &Scenario, k_aggr: f64) -> Result<(), InputError> {
     all_positive("weights.p_reg", &w.p_reg)?;
     all_positive("weights.r", &w.r)?;
     all_positive("weights.r_reg", &w.r_reg)?;
-    let descent_time = sc.descent(k_aggr).rendezvous_time;
+    let descent = sc.descent(k_aggr);
+    let descent_time = descent.rendezvous_time;
     check(
         "T_r,d",
         descent_time,
         descent_time > 0.0,
-        "a finite descent time > 0 s (model.md §7; reached within 1024 s when road-limited), from uav0.down, s_f, v0, v_f and gamma_1",
+        "a finite descent time > 0 s (model.md §7; reached within 1024 s when road- or vehicle-limited), from uav0.down, s_f, v0, v_f and gamma_1",
     )?;
-    if sc.desired_speed == DesiredSpeed::RoadLimited {
-        let t = sc.horizon_time(k_aggr);
+    if sc.desired_speed != DesiredSpeed::Descent {
+        let t = sc.horizon_time_for(&descent);
         check(
             "horizon",
             t,
             t <= ANCHORS as f64 * ANCHOR_INTERVAL,
-            "at most 1024 s with a road-limited desired speed",
+            "at most 1024 s with a road- or vehicle-limited desired speed",
         )?;
     }
-    let steps = libm::ceil(sc.horizon_time(k_aggr) / sc.dt - 1e-9);
+    let steps = libm::ceil(sc.horizon_time_for(&descent) / sc.dt - 1e-9);
     check(
         "horizon / dt",
         steps,
         (1.0..=MAX_STEPS as f64).contains(&steps),
         "between 1 and 200000 steps",
-    )
+    )?;
+    Ok(descent)
 }
 
 /// Validates the operating limits.

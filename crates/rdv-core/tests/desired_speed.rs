@@ -138,7 +138,7 @@ fn the_presets_keep_the_closed_form_and_the_problem_takes_the_limited_one() {
         let (v, z, s) = p.descent.speed_height_arc_length(t);
         assert_eq!([x[7], x[2], x[8]], [v, z, s], "{k}");
     }
-    for name in ["descent", "road_limited"] {
+    for name in ["descent", "road_limited", "vehicle_limited"] {
         assert_eq!(DesiredSpeed::from_name(name).unwrap().name(), name);
     }
     assert_eq!(DesiredSpeed::from_name("fast"), None);

@@ -45,6 +45,7 @@ pub use settings::{Curvature, Initial, Settings};
 pub use status::{FailureSite, Outcome, Status, Timing};
 pub use workspace::{Gain, Knot, Point, Workspace};
 
+use crate::desired::CurveCursor;
 use crate::initial::{initial_inputs, roll};
 use crate::problem::{KnotKind, Problem, Relaxation, StageParams};
 use crate::rk4::Input;
@@ -154,8 +155,9 @@ impl<'p, 'w, 'e> Pronto<'p, 'w, 'e> {
     /// The desired curve (model.md §7) into the knots, and no relaxation.
     fn set_desired(&mut self) {
         let (p, n) = (self.p, self.n);
+        let mut cursor = CurveCursor::default();
         for (k, kn) in self.knots.iter_mut().enumerate().take(n + 1) {
-            let (x, u) = p.desired(p.time(k));
+            let (x, u) = p.desired_from(&mut cursor, p.time(k));
             kn.desired = Point { x, u };
             kn.barrier.rel = Relaxation::default();
         }

@@ -125,8 +125,10 @@ class Scenario:
 
     @property
     def desired_speed(self) -> str:
-        """The desired speed's rule: "descent" (model.md §7, the default) or
-        "road_limited" (never above the road's speed limit, docs/envelope.md)."""
+        """The desired speed's rule: "descent" (model.md §7, the default),
+        "road_limited" (never above the road's speed limit) or
+        "vehicle_limited" (that, and the UAV leading or trailing the UGV
+        where the UGV's speed is not flyable; docs/model.md §7)."""
         return str(self._params["manoeuvre"].get("desired_speed", "descent"))
 
     @property
