@@ -213,3 +213,57 @@ fn the_road_limited_desired_curve_plans_every_arc_inside_the_friction_circle() {
     assert_eq!(planned_limited, 0);
     assert!(planned_flyable > 20, "{planned_flyable}");
 }
+
+#[test]
+fn the_vehicle_limited_desired_curve_keeps_the_ugvs_and_closes_the_uavs_lead() {
+    use rdv_core::assessment::{assess, CheckKind, Verdict};
+    use rdv_core::lead::{CLOSING_SPEED, ENVELOPE_TIME};
+    use rdv_core::scenario::DesiredSpeed;
+    let warns = |sc: &rdv_core::scenario::Scenario, k| {
+        assess(sc, k)
+            .checks
+            .iter()
+            .any(|c| c.kind == CheckKind::DesiredAirspeed && c.verdict != Verdict::Pass)
+    };
+    let (mut warned_road, mut warned_vehicle, mut led) = (0, 0, 0);
+    for i in 0..100 {
+        let v = case(SEED, i, 0.2, DesiredCurve::VehicleLimited).unwrap();
+        let r = case(SEED, i, 0.2, DesiredCurve::RoadLimited).unwrap();
+        // the same case but for the desired speed's rule
+        assert_eq!(v.k_aggr.to_bits(), r.k_aggr.to_bits());
+        assert_eq!((&v.file.wind, &v.file.ugv), (&r.file.wind, &r.file.ugv));
+        let (vc, _) = v.file.to_core().unwrap();
+        let (rc, _) = r.file.to_core().unwrap();
+        assert_eq!(vc.desired_speed, DesiredSpeed::VehicleLimited);
+        let (dv, dr) = (vc.descent(v.k_aggr), rc.descent(r.k_aggr));
+        // the UGV's curve is the road-limited one: to the bit where both
+        // are integrated, and to the midpoint rule's accuracy on a straight
+        // road (where the road-limited curve keeps the closed form)
+        if v.road == rdv_cli::family::Road::Straight {
+            let (a, b) = (dv.rendezvous_time, dr.rendezvous_time);
+            assert!((a - b).abs() < 1e-5 * b, "case {i}: {a} {b}");
+        } else {
+            assert_eq!(dv.rendezvous_time, dr.rendezvous_time, "case {i}");
+        }
+        // the lead is closed by the rendezvous, to within the envelope's
+        // lag, and is under a centimetre at the horizon's end
+        let t_r = vc.t_m + dv.rendezvous_time;
+        let at = dv.point(t_r).lead;
+        assert!(at.abs() <= CLOSING_SPEED * ENVELOPE_TIME, "case {i}: {at}");
+        let end = dv.point(vc.horizon_time(v.k_aggr)).lead;
+        assert!(end.abs() < 0.01, "case {i}: {end}");
+        let largest = (0..200)
+            .map(|j| dv.point(t_r * j as f64 / 200.0).lead.abs())
+            .fold(0.0, f64::max);
+        led += usize::from(largest > 1.0);
+        warned_road += usize::from(warns(&rc, r.k_aggr));
+        warned_vehicle += usize::from(warns(&vc, v.k_aggr));
+    }
+    // most cases lead somewhere (79 of 100), and the UAV's own desired
+    // speed warns on far fewer (18 against 45 road-limited)
+    assert!(led > 50, "{led}");
+    assert!(
+        2 * warned_vehicle < warned_road,
+        "{warned_vehicle} {warned_road}"
+    );
+}

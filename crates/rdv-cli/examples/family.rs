@@ -11,9 +11,9 @@
 //! `--initial straight|projected` chooses the initial trajectory
 //! (`solver.initial`; default `projected`).
 //!
-//! `--desired paper|flyable|road_limited` chooses the cases' desired curve
-//! ([`DesiredCurve`]; default `road_limited`; runs before 2026-12-25:
-//! `paper`, then `flyable`).
+//! `--desired paper|flyable|road_limited|vehicle_limited` chooses the
+//! cases' desired curve ([`DesiredCurve`]; default `vehicle_limited`;
+//! runs before 2026-12-25: `paper`, then `flyable`, then `road_limited`).
 //!
 //! `--max-time S` sets each solve's wall-clock budget (`solver.max_time_s`,
 //! default 10 s; `none` for no limit), `--max-iter N` its iteration budget

@@ -6,9 +6,9 @@
 //! transitions from 1 m) or of many short segments. The UAV starts over the
 //! UGV on its heading at its speed, or at the nearest ground speed whose
 //! airspeed is flyable; it is to touch down at 1.15 `v_min` of airspeed.
-//! The desired curve is [`DesiredCurve::RoadLimited`] (the default),
-//! [`DesiredCurve::Flyable`] or, as every run before 2026-12-25 had it,
-//! [`DesiredCurve::Paper`].
+//! The desired curve is [`DesiredCurve::VehicleLimited`] (the default),
+//! [`DesiredCurve::RoadLimited`], [`DesiredCurve::Flyable`] or, as every
+//! run before 2026-12-25 had it, [`DesiredCurve::Paper`].
 //!
 //! Case `i` of seed `S` is drawn from `(S, i)` alone, so any case can be
 //! regenerated; [`run`] solves one on one thread and says what it found
@@ -146,24 +146,31 @@ pub enum DesiredCurve {
     /// [`Flyable`](Self::Flyable), and the UGV's desired speed never above
     /// the road's speed limit (`manoeuvre.desired_speed = "road_limited"`):
     /// a desired curve the UGV can drive too.
-    #[default]
     RoadLimited,
+    /// [`RoadLimited`](Self::RoadLimited), and the UAV's desired ground
+    /// speed held to flyable airspeeds (`manoeuvre.desired_speed =
+    /// "vehicle_limited"`): the UAV leads or trails the UGV where the
+    /// UGV's speed is not flyable.
+    #[default]
+    VehicleLimited,
 }
 
 impl DesiredCurve {
     /// Every desired curve.
-    pub const ALL: [DesiredCurve; 3] = [
+    pub const ALL: [DesiredCurve; 4] = [
         DesiredCurve::Paper,
         DesiredCurve::Flyable,
         DesiredCurve::RoadLimited,
+        DesiredCurve::VehicleLimited,
     ];
 
-    /// Lowercase name (`paper`, `flyable`, `road_limited`).
+    /// Lowercase name (`paper`, `flyable`, `road_limited`, `vehicle_limited`).
     pub fn name(self) -> &'static str {
         match self {
             DesiredCurve::Paper => "paper",
             DesiredCurve::Flyable => "flyable",
             DesiredCurve::RoadLimited => "road_limited",
+            DesiredCurve::VehicleLimited => "vehicle_limited",
         }
     }
 
@@ -217,7 +224,9 @@ pub fn case(seed: u64, index: u64, dt: f64, desired: DesiredCurve) -> Result<Cas
     f.ugv.speed_m_s = v;
     f.manoeuvre.cruise_speed_m_s = match desired {
         DesiredCurve::Paper => v,
-        DesiredCurve::Flyable | DesiredCurve::RoadLimited => f.uav_initial.ground_speed_m_s,
+        DesiredCurve::Flyable | DesiredCurve::RoadLimited | DesiredCurve::VehicleLimited => {
+            f.uav_initial.ground_speed_m_s
+        }
     };
     f.manoeuvre.start_time_s = uniform(&mut rng, 0.0, 100.0);
     // the gentlest descent (k_aggr = 0) at 3 deg at most: within the
@@ -250,9 +259,11 @@ pub fn case(seed: u64, index: u64, dt: f64, desired: DesiredCurve) -> Result<Cas
     if desired != DesiredCurve::Paper {
         f.manoeuvre.glide_airspeed_m_s = Some(va_f);
     }
-    if desired == DesiredCurve::RoadLimited {
-        f.manoeuvre.desired_speed = DesiredSpeedRule::RoadLimited;
-    }
+    f.manoeuvre.desired_speed = match desired {
+        DesiredCurve::Paper | DesiredCurve::Flyable => DesiredSpeedRule::Descent,
+        DesiredCurve::RoadLimited => DesiredSpeedRule::RoadLimited,
+        DesiredCurve::VehicleLimited => DesiredSpeedRule::VehicleLimited,
+    };
     for _ in 0..2 {
         let (core, _) = f.to_core()?;
         let d = core.descent(k_aggr);
