@@ -260,7 +260,7 @@ fn the_vehicle_limited_desired_curve_keeps_the_ugvs_and_closes_the_uavs_lead() {
         warned_vehicle += usize::from(warns(&vc, v.k_aggr));
     }
     // most cases lead somewhere (79 of 100), and the UAV's own desired
-    // speed warns on far fewer (18 against 45 road-limited)
+    // speed warns on far fewer (17 against 45 road-limited)
     assert!(led > 50, "{led}");
     assert!(
         2 * warned_vehicle < warned_road,

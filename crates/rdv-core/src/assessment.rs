@@ -11,7 +11,7 @@
 //! user should know of (a violation the feasibility phase absorbs, a plan
 //! that must lag the desired curve).
 
-use crate::desired::{glide_angle, Descent};
+use crate::desired::{glide_angle, CurveCursor, Descent};
 use crate::scenario::{Horizon, Scenario};
 use crate::wind::{air_data, ground_speed_for_airspeed};
 
@@ -238,16 +238,18 @@ fn desired_airspeed(sc: &Scenario, d: &Descent) -> Check {
     let n = if n >= 1.0 { n as usize } else { 0 };
     // (margin to the nearer limit, airspeed, arc length, ground speed, course)
     let mut worst = (f64::INFINITY, f64::NAN, 0.0, 0.0, 0.0);
+    let mut cursor = CurveCursor::default();
     for k in 0..=n {
         let t = if n == 0 {
             0.0
         } else {
             t_end * k as f64 / n as f64
         };
-        // the UAV's desired ground speed: the UGV's, or its own with a lead
-        let p = d.point(t);
-        let (v, s) = (p.uav_speed, p.arc_length);
-        let chi = sc.path.heading_at(s);
+        // the UAV's desired ground speed and course: the UGV's, or its own
+        // on the road ahead with a lead
+        let p = d.point_from(&mut cursor, t);
+        let s = p.arc_length + p.lead;
+        let (v, chi) = (p.uav_speed, sc.path.heading_at(s));
         let va = air_data(v, chi, 0.0, &sc.wind).airspeed;
         let margin = (va - allowed[0]).min(allowed[1] - va);
         // a NaN margin is the worst of all

@@ -2,7 +2,7 @@
 //! of model.md §7.
 
 use crate::lead::UavSpeedBand;
-use crate::model::{state, Model, NU, NX};
+use crate::model::{principal_angle, state, Model, NU, NX};
 use crate::params::Uav;
 use crate::road_speed::RoadSpeedLimit;
 use crate::wind::air_data;
@@ -69,7 +69,7 @@ pub struct Progress {
     pub arc_length: f64,
     /// Distance flown since `t_m`, `sigma` \[m\].
     pub distance: f64,
-    /// Desired UAV lead, the longitudinal error `e_x` \[m\] ([`crate::lead`]).
+    /// Desired UAV lead along the road \[m\] of arc length ([`crate::lead`]).
     pub lead: f64,
 }
 
@@ -85,7 +85,8 @@ pub struct DesiredPoint {
     pub height: f64,
     /// Desired UGV arc length `s_d` \[m\].
     pub arc_length: f64,
-    /// Desired lead `e_x` \[m\] (0 without a lead).
+    /// Desired lead \[m\]: the UAV is on the road at arc length `s_d +
+    /// lead` (0 without a lead).
     pub lead: f64,
 }
 
@@ -423,12 +424,24 @@ pub fn desired(
 ) -> ([f64; NX], [f64; NU]) {
     let d = descent.point_from(cursor, t);
     let mut x = [0.0; NX];
-    x[state::EX] = d.lead;
+    let chi_g = model.path.heading_at(d.arc_length);
+    // the UAV on the road `lead` ahead: its place and course in the UGV's
+    // frame (model.md §4)
+    let chi = if d.lead == 0.0 {
+        chi_g
+    } else {
+        let [dn, de] = model.path.displacement(d.arc_length, d.arc_length + d.lead);
+        let (c, s) = (libm::cos(chi_g), libm::sin(chi_g));
+        x[state::EX] = c * dn + s * de;
+        x[state::EY] = -s * dn + c * de;
+        let chi = model.path.heading_at(d.arc_length + d.lead);
+        x[state::ECHI] = principal_angle(chi - chi_g);
+        chi
+    };
     x[state::EZ] = d.height;
     x[state::EV] = d.uav_speed - d.ugv_speed;
     x[state::VG] = d.ugv_speed;
     x[state::SG] = d.arc_length;
-    let chi = model.path.heading_at(d.arc_length);
     let air = air_data(d.uav_speed, chi, 0.0, &model.wind);
     let (thrust, cl) = trim(&model.uav, air.airspeed, 0.0);
     (x, [thrust, 0.0, cl, 0.0])

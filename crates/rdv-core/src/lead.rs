@@ -5,16 +5,18 @@
 //! the UGV; once the UGV's speed is flyable again the gap closes with a
 //! time constant.
 //!
-//! The UAV's desired ground speed is
-//! `v_A = clamp(v_G - e_x / tau, v_lo(s), v_hi(s))`, and the desired
-//! longitudinal error follows it, `de_x/dt = v_A - v_G` (model.md §4 with
-//! the desired `e_y = e_chi = e_gamma = 0`). `v_lo` and `v_hi` are the
-//! ground speeds of level flight along the road's course at the UGV's arc
-//! length `s` at the airspeeds `(1 + m) v_min` and `(1 - m) v_max`. The
-//! lead is held within the envelope `|e_x| <= L(t) = min(L_max, c (t_r -
-//! t))`: where it reaches the envelope, `v_A` follows the envelope's
-//! rate even if that is not flyable (the plan weaves there), so that the
-//! lead is closed at the predicted rendezvous `t_r`.
+//! The UAV is desired on the road, `lambda` of arc length ahead of the UGV
+//! (behind if negative), at the ground speed
+//! `v_A = clamp(v_G - lambda / tau, v_lo(s + lambda), v_hi(s + lambda))`,
+//! and the lead follows it, `dlambda/dt = v_A - v_G`. `v_lo` and `v_hi`
+//! are the ground speeds of level flight along the road's course at the
+//! UAV's arc length at the airspeeds `(1 + m) v_min` and `(1 - m) v_max`.
+//! The desired errors `e_x`, `e_y`, `e_chi` (model.md §4) are that point's
+//! and course's in the UGV's frame ([`crate::desired::desired`]). The
+//! lead is held within the envelope `|lambda| <= L(t)` ([`envelope`]):
+//! near it `v_A` follows the envelope even if that is not flyable (the
+//! plan weaves there), so that the lead is closed at the predicted
+//! rendezvous `t_r`.
 
 use crate::path::Path;
 use crate::wind::{ground_speed_for_airspeed, Wind};
@@ -89,7 +91,8 @@ impl UavSpeedBand {
     /// `v_g` \[m/s\] at arc length `s` \[m\] with the UAV `lead` \[m\] ahead,
     /// `remaining` \[s\] before the predicted rendezvous.
     pub fn uav_speed(&self, v_g: f64, lead: f64, s: f64, remaining: f64) -> f64 {
-        let [lo, hi] = self.ground_speeds(s);
+        // the UAV flies the road's course where it is, `lead` ahead
+        let [lo, hi] = self.ground_speeds(s + lead);
         let v = v_g - lead / TIME_CONSTANT;
         // no band (a NaN bound, or limits closer than the margins): none
         let v_a = if lo.is_nan() || hi.is_nan() || lo > hi {
@@ -102,7 +105,7 @@ impl UavSpeedBand {
             v
         };
         // held to the envelope: continuous in the lead, and where the
-        // envelope is zero (after the rendezvous) `de_x/dt = -e_x / tau_e`
+        // envelope is zero (after the rendezvous) `dlambda/dt = -lambda / tau_e`
         let l = envelope(remaining);
         let (down, up) = ((-l - lead) / ENVELOPE_TIME, (l - lead) / ENVELOPE_TIME);
         let rate = v_a - v_g;
@@ -172,7 +175,7 @@ mod tests {
         assert!((outside - (12.0 - 1.0 / ENVELOPE_TIME)).abs() < 1e-12);
         assert_eq!(envelope(1e4), LEAD_MAX);
         assert_eq!(band.uav_speed(12.0, LEAD_MAX, 0.0, 1e4), 12.0);
-        // after the rendezvous: -e_x / tau_e either way
+        // after the rendezvous: -lambda / tau_e either way
         for lead in [3.0, -3.0] {
             let v = band.uav_speed(12.0, lead, 0.0, -1.0);
             assert!((v - (12.0 - lead / ENVELOPE_TIME)).abs() < 1e-12);

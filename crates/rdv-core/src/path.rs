@@ -301,26 +301,26 @@ impl Path {
     /// Inertial position `p_G(s)` (north, east) \[m\] of the point at arc
     /// length `s` (negative `s` extends the first segment backwards).
     pub fn position(&self, s: f64) -> [f64; 2] {
-        let (lo, hi, sign) = if s >= 0.0 {
-            (0.0, s, 1.0)
-        } else {
-            (s, 0.0, -1.0)
-        };
+        let d = self.displacement(0.0, s);
+        [self.origin[0] + d[0], self.origin[1] + d[1]]
+    }
+
+    /// Displacement `p_G(b) - p_G(a)` (north, east) \[m\] along the path
+    /// from arc length `a` to `b` \[m\], either way.
+    pub fn displacement(&self, a: f64, b: f64) -> [f64; 2] {
+        let (lo, hi, sign) = if b >= a { (a, b, 1.0) } else { (b, a, -1.0) };
         let mut bps = [0.0; 2 * MAX_SEGMENTS];
         let nb = self.breakpoints(lo, hi, &mut bps);
         let mut acc = [0.0, 0.0];
-        let mut a = lo;
+        let mut from = lo;
         for i in 0..=nb {
-            let b = if i < nb { bps[i] } else { hi };
-            let d = self.integrate_piece(a, b);
+            let to = if i < nb { bps[i] } else { hi };
+            let d = self.integrate_piece(from, to);
             acc[0] += d[0];
             acc[1] += d[1];
-            a = b;
+            from = to;
         }
-        [
-            self.origin[0] + sign * acc[0],
-            self.origin[1] + sign * acc[1],
-        ]
+        [sign * acc[0], sign * acc[1]]
     }
 
     /// `int_a^b (cos chi_G, sin chi_G) ds` over a piece where the curvature

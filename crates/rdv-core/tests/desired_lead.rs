@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 use rdv_core::desired::Descent;
-use rdv_core::lead::{envelope, UavSpeedBand, AIRSPEED_MARGIN, CLOSING_SPEED, ENVELOPE_TIME};
+use rdv_core::lead::{envelope, AIRSPEED_MARGIN, CLOSING_SPEED, ENVELOPE_TIME};
 use rdv_core::model::state;
 use rdv_core::problem::Problem;
 use rdv_core::scenario::{DesiredSpeed, Scenario};
@@ -73,7 +73,8 @@ fn the_uav_flies_its_band_and_closes_the_lead_by_the_rendezvous() {
             let p = d.point(t);
             largest = largest.max(p.lead.abs());
             let room = envelope(t_r - t) - p.lead.abs();
-            let chi = sc.path.heading_at(p.arc_length);
+            // the UAV flies the road's course where it is, on the road ahead
+            let chi = sc.path.heading_at(p.arc_length + p.lead);
             let va = air_data(p.uav_speed, chi, 0.0, &sc.wind).airspeed;
             // farther from the envelope than the band's speeds can close in tau_e
             if room > 20.0 * ENVELOPE_TIME {
@@ -131,32 +132,42 @@ fn a_flyable_ugv_speed_needs_no_lead() {
     }
 }
 
-/// The problem's desired state carries the lead as `e_x` and the speed
-/// difference as `e_v`, and trims at the UAV's airspeed.
+/// The problem's desired state puts the UAV on the road `lead` ahead of
+/// the UGV: mapped back to inertial coordinates it is at the road's point
+/// and course there, its speed difference is `e_v`, and on a straight
+/// stretch `e_x` is the lead itself.
 #[test]
-fn the_problem_takes_the_lead_into_its_desired_state() {
+fn the_problem_puts_the_uav_on_the_road_ahead() {
     let sc = windy_turn();
     let p = Problem::new(&sc, 0.5).unwrap();
-    let mut led = 0;
+    let (mut led, mut turning) = (0, 0);
     for k in 0..p.knots() {
         let t = p.time(k);
         let (x, _) = p.desired(t);
         let d = p.descent.point(t);
         assert_eq!(
-            [x[state::EX], x[state::EV], x[state::VG], x[state::SG]],
-            [d.lead, d.uav_speed - d.ugv_speed, d.ugv_speed, d.arc_length]
+            [x[state::EV], x[state::VG], x[state::SG]],
+            [d.uav_speed - d.ugv_speed, d.ugv_speed, d.arc_length]
         );
+        let (uav, _) = p.model.to_inertial(&x.into());
+        let ahead = sc.path.position(d.arc_length + d.lead);
+        let chi = sc.path.heading_at(d.arc_length + d.lead);
+        let miss = (uav.position[0] - ahead[0]).hypot(uav.position[1] - ahead[1]);
+        assert!(miss < 1e-6, "{k}: {miss}");
+        let course = rdv_core::model::principal_angle(uav.course - chi);
+        assert!(course.abs() < 1e-12, "{k}: {course}");
+        if (sc.path.heading_at(d.arc_length) - chi).abs() < 1e-12 {
+            assert!((x[state::EX] - d.lead).abs() < 1e-6 && x[state::EY].abs() < 1e-6);
+        } else {
+            turning += 1;
+        }
         led += usize::from(d.lead.abs() > 1.0);
     }
-    assert!(led > 100, "{led}");
+    assert!(led > 100 && turning > 10, "{led} {turning}");
     assert_eq!(
         DesiredSpeed::from_name("vehicle_limited"),
         Some(DesiredSpeed::VehicleLimited)
     );
-    // the band itself: the crosswind-free ground speeds of the airspeeds
-    let b = UavSpeedBand::new(&sc.path, &sc.wind, 10.0, 20.0);
-    let [lo, hi] = b.ground_speeds(0.0);
-    assert!(lo < hi);
 }
 
 /// A cursor gives the bits of a fresh query, at increasing knot times (as
