@@ -25,7 +25,7 @@ fn no_generated_case_is_reported_converged_untruthfully() {
     let (mut solved, mut converged) = (0, 0);
     for i in 0..CASES {
         // an iteration budget, not a time budget: the same stops on any machine
-        let mut c = case(SEED, i, 0.2, DesiredCurve::Flyable).unwrap();
+        let mut c = case(SEED, i, 0.2, DesiredCurve::default()).unwrap();
         c.file.solver.max_time_s = None;
         c.file.solver.max_iterations = MAX_ITERATIONS;
         let mut o = run(c).unwrap();
