@@ -15,6 +15,7 @@
 
 use rdv_core::ad::{Dual, Dual2};
 use rdv_core::constraints::{scaled, CONSTRAINTS};
+use rdv_core::desired::CurveCursor;
 use rdv_core::model::{NU, NX, NXU};
 use rdv_core::problem::Problem;
 use rdv_core::pronto::Knot;
@@ -133,8 +134,10 @@ impl<'p> Nlp<'p> {
             }
         }
         row_start.push(rows.len());
+        // in knot order, as the solver sweeps them (the same bits)
+        let mut cursor = CurveCursor::default();
         let desired = (0..problem.knots())
-            .map(|k| problem.desired(problem.time(k)))
+            .map(|k| problem.desired_from(&mut cursor, problem.time(k)))
             .collect();
         Self {
             problem,
