@@ -134,13 +134,21 @@ fn the_glide_airspeed_key_defaults_to_v_max_and_is_checked_against_the_limits() 
 
 #[test]
 fn the_desired_speed_key_defaults_to_the_descent_and_names_its_refusals() {
-    use rdv_cli::scenario_file::DesiredSpeedRule;
     use rdv_core::scenario::DesiredSpeed;
     let mut f = ScenarioFile::parse(STRAIGHT_TOML, "test").unwrap();
-    assert_eq!(f.manoeuvre.desired_speed, DesiredSpeedRule::Descent);
+    assert_eq!(f.manoeuvre.desired_speed, DesiredSpeed::Descent);
     assert!(!f.to_toml().contains("desired_speed"));
     assert_eq!(f.to_core().unwrap().0.desired_speed, DesiredSpeed::Descent);
-    f.manoeuvre.desired_speed = DesiredSpeedRule::RoadLimited;
+    // the file spells each rule by its core name, and reads it back
+    for d in DesiredSpeed::ALL.into_iter().skip(1) {
+        f.manoeuvre.desired_speed = d;
+        let text = f.to_toml();
+        let key = format!("desired_speed = \"{}\"", d.name());
+        assert!(text.contains(&key), "{text}");
+        let back = ScenarioFile::parse(&text, "again").unwrap();
+        assert_eq!(back.to_core().unwrap().0.desired_speed, d);
+    }
+    f.manoeuvre.desired_speed = DesiredSpeed::RoadLimited;
     let text = f.to_toml();
     assert!(text.contains("desired_speed = \"road_limited\""), "{text}");
     let back = ScenarioFile::parse(&text, "again").unwrap();

@@ -16,12 +16,13 @@
 
 use crate::error::Error;
 use crate::overrides::{Caller, Overrides, Precheck};
-use crate::scenario_file::{DesiredSpeedRule, ScenarioFile, SegmentEntry};
+use crate::scenario_file::{ScenarioFile, SegmentEntry};
 use crate::solve::solve_scenario;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use rdv_core::assessment::{assess, CheckKind, Verdict};
 use rdv_core::pronto::Status;
+use rdv_core::scenario::DesiredSpeed;
 use rdv_core::wind::{ground_speed_for_airspeed, Wind};
 
 /// The road a case's UGV drives.
@@ -260,9 +261,9 @@ pub fn case(seed: u64, index: u64, dt: f64, desired: DesiredCurve) -> Result<Cas
         f.manoeuvre.glide_airspeed_m_s = Some(va_f);
     }
     f.manoeuvre.desired_speed = match desired {
-        DesiredCurve::Paper | DesiredCurve::Flyable => DesiredSpeedRule::Descent,
-        DesiredCurve::RoadLimited => DesiredSpeedRule::RoadLimited,
-        DesiredCurve::VehicleLimited => DesiredSpeedRule::VehicleLimited,
+        DesiredCurve::Paper | DesiredCurve::Flyable => DesiredSpeed::Descent,
+        DesiredCurve::RoadLimited => DesiredSpeed::RoadLimited,
+        DesiredCurve::VehicleLimited => DesiredSpeed::VehicleLimited,
     };
     for _ in 0..2 {
         let (core, _) = f.to_core()?;

@@ -258,35 +258,13 @@ pub struct ManoeuvreSection {
     /// `road_limited`: never above the road's speed limit; `vehicle_limited`:
     /// that, and the UAV's ground speed held to flyable airspeeds, leading
     /// or trailing the UGV; docs/envelope.md).
-    #[serde(default, skip_serializing_if = "DesiredSpeedRule::is_default")]
-    pub desired_speed: DesiredSpeedRule,
+    #[serde(default, skip_serializing_if = "is_default_speed")]
+    pub desired_speed: DesiredSpeed,
 }
 
-/// `manoeuvre.desired_speed`: [`rdv_core::scenario::DesiredSpeed`] by name.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[allow(missing_docs)]
-pub enum DesiredSpeedRule {
-    #[default]
-    Descent,
-    RoadLimited,
-    VehicleLimited,
-}
-
-impl DesiredSpeedRule {
-    fn is_default(&self) -> bool {
-        *self == Self::default()
-    }
-}
-
-impl From<DesiredSpeedRule> for DesiredSpeed {
-    fn from(s: DesiredSpeedRule) -> Self {
-        match s {
-            DesiredSpeedRule::Descent => Self::Descent,
-            DesiredSpeedRule::RoadLimited => Self::RoadLimited,
-            DesiredSpeedRule::VehicleLimited => Self::VehicleLimited,
-        }
-    }
+/// Whether `manoeuvre.desired_speed` is the default, left out when written.
+fn is_default_speed(d: &DesiredSpeed) -> bool {
+    *d == DesiredSpeed::default()
 }
 
 /// `[grid]`: give exactly one of `tail_s` or `horizon_s`.
@@ -469,7 +447,7 @@ impl ScenarioFile {
                 .manoeuvre
                 .glide_airspeed_m_s
                 .unwrap_or(self.limits.airspeed_max_m_s),
-            desired_speed: self.manoeuvre.desired_speed.into(),
+            desired_speed: self.manoeuvre.desired_speed,
             dt: self.grid.dt_s,
             horizon: self.grid.horizon()?,
             weights: self.weights.to_core(),

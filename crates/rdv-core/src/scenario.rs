@@ -55,7 +55,13 @@ pub enum Horizon {
 }
 
 /// Which desired speed the desired curve follows (model.md §7, docs/envelope.md).
+/// With the feature `serde` it is read and written by [`DesiredSpeed::name`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum DesiredSpeed {
     /// model.md §7's closed form: `v0`, then decelerating to `v_f` over the
     /// descent, whatever the road.
