@@ -86,6 +86,13 @@ pub struct Path {
     curvature: [f64; MAX_SEGMENTS],
     /// Arc length at which each segment starts \[m\].
     start: [f64; MAX_SEGMENTS],
+    /// Heading at each segment's start as if the curvature were not
+    /// blended \[rad\]: past a transition the blended heading equals it
+    /// (the smootherstep is symmetric about the segment boundary).
+    heading_start: [f64; MAX_SEGMENTS],
+    /// Position of each segment's start relative to `origin` (north,
+    /// east) \[m\], so that a position integrates one segment, not the path.
+    offset: [[f64; 2]; MAX_SEGMENTS],
     count: usize,
     total: f64,
 }
@@ -158,10 +165,12 @@ impl Path {
             segments: [Segment::Straight { length: 0.0 }; MAX_SEGMENTS],
             curvature: [0.0; MAX_SEGMENTS],
             start: [0.0; MAX_SEGMENTS],
+            heading_start: [heading0; MAX_SEGMENTS],
+            offset: [[0.0; 2]; MAX_SEGMENTS],
             count: segments.len(),
             total: 0.0,
         };
-        let mut s = 0.0;
+        let (mut s, mut chi) = (0.0, heading0);
         for (i, seg) in segments.iter().enumerate() {
             let ok = match *seg {
                 Segment::Straight { length } => length.is_finite() && length > 0.0,
@@ -178,9 +187,16 @@ impl Path {
             p.segments[i] = *seg;
             p.curvature[i] = seg.curvature();
             p.start[i] = s;
+            p.heading_start[i] = chi;
             s += seg.length();
+            chi += seg.curvature() * seg.length();
         }
         p.total = s;
+        for i in 1..p.count {
+            let d = p.displacement(p.start[i - 1], p.start[i]);
+            let before = p.offset[i - 1];
+            p.offset[i] = [before[0] + d[0], before[1] + d[1]];
+        }
         Ok(p)
     }
 
@@ -195,6 +211,8 @@ impl Path {
             segments,
             curvature: [0.0; MAX_SEGMENTS],
             start: [0.0; MAX_SEGMENTS],
+            heading_start: [heading0; MAX_SEGMENTS],
+            offset: [[0.0; 2]; MAX_SEGMENTS],
             count: 1,
             total: 1.0,
         }
@@ -221,43 +239,76 @@ impl Path {
         })
     }
 
-    fn kappa0(&self) -> f64 {
-        self.curvature[0]
+    /// The segment arc length `s` \[m\] is on: the last one starting at or
+    /// before it (the first for negative `s` or NaN, the last beyond the
+    /// path's end, which it continues).
+    fn segment_at(&self, s: f64) -> usize {
+        if self.count <= 1 {
+            return 0;
+        }
+        let starts = self.start.get(1..self.count).unwrap_or(&[]);
+        starts.partition_point(|&c| c <= s)
+    }
+
+    /// The curvature blend whose transition window `|s - c| < w / 2`
+    /// contains `s` on segment `i`, if any: its boundary `c`, the curvature
+    /// jump there and `xi = (s - c) / w + 1/2` in (0, 1). Windows never
+    /// overlap (the transition is no longer than any segment), so there is
+    /// at most one: the right half of this segment's start's, or the left
+    /// half of the next one's.
+    fn blend_at(&self, i: usize, s: f64) -> Option<(f64, f64, f64)> {
+        let w = self.transition;
+        if w <= 0.0 || self.count <= 1 {
+            return None;
+        }
+        let b = if s - self.start.get(i)? < 0.5 * w {
+            i
+        } else {
+            i + 1
+        };
+        if b == 0 || b >= self.count {
+            return None;
+        }
+        let c = *self.start.get(b)?;
+        let xi = (s - c) / w + 0.5;
+        if !(xi > 0.0 && xi < 1.0) {
+            return None;
+        }
+        let jump = self.curvature.get(b)? - self.curvature.get(b - 1)?;
+        Some((c, jump, xi))
     }
 
     /// Curvature `sigma(s)` \[1/m\] and its first two derivatives with respect
-    /// to arc length (model.md §3).
+    /// to arc length (model.md §3): the segment's own curvature, blended by
+    /// the smootherstep inside a transition window.
     pub fn curvature_derivatives(&self, s: f64) -> (f64, f64, f64) {
+        let i = self.segment_at(s);
+        let k = self.curvature.get(i).copied().unwrap_or(0.0);
+        let Some((c, jump, xi)) = self.blend_at(i, s) else {
+            return (k, 0.0, 0.0);
+        };
         let w = self.transition;
-        let (mut k, mut dk, mut d2k) = (self.kappa0(), 0.0, 0.0);
-        for (c, jump) in self.blends() {
-            if w > 0.0 {
-                let (h, dh, d2h, _) = smootherstep((s - c) / w + 0.5);
-                k += jump * h;
-                dk += jump * dh / w;
-                d2k += jump * d2h / (w * w);
-            } else if s >= c {
-                k += jump;
-            }
-        }
-        (k, dk, d2k)
+        let (h, dh, d2h, _) = smootherstep(xi);
+        let step = if s >= c { 1.0 } else { 0.0 };
+        (k + jump * (h - step), jump * dh / w, jump * d2h / (w * w))
     }
 
-    /// Heading `chi_G(s)` \[rad\] in closed form (model.md §3).
+    /// Heading `chi_G(s)` \[rad\] in closed form (model.md §3): the
+    /// piecewise-constant curvature's heading on the segment, corrected
+    /// inside a transition window by the blend's integral.
     pub fn heading_at(&self, s: f64) -> f64 {
-        let w = self.transition;
-        let mut chi = self.heading0 + self.kappa0() * s;
-        for (c, jump) in self.blends() {
-            if w > 0.0 {
-                let xi0 = -c / w + 0.5;
-                let (_, _, _, i1) = smootherstep((s - c) / w + 0.5);
-                let (_, _, _, i0) = smootherstep(xi0);
-                chi += jump * w * (i1 - i0);
-            } else if s >= c {
-                chi += jump * (s - c);
+        let i = self.segment_at(s);
+        let c0 = self.start.get(i).copied().unwrap_or(0.0);
+        let chi0 = self.heading_start.get(i).copied().unwrap_or(self.heading0);
+        let k = self.curvature.get(i).copied().unwrap_or(0.0);
+        let chi = chi0 + k * (s - c0);
+        match self.blend_at(i, s) {
+            Some((c, jump, xi)) => {
+                let (_, _, _, ih) = smootherstep(xi);
+                chi + jump * (self.transition * ih - (s - c).max(0.0))
             }
+            None => chi,
         }
-        chi
     }
 
     /// Curvature `sigma(s_G)` \[1/m\] as a generic scalar (exact derivatives).
@@ -301,8 +352,11 @@ impl Path {
     /// Inertial position `p_G(s)` (north, east) \[m\] of the point at arc
     /// length `s` (negative `s` extends the first segment backwards).
     pub fn position(&self, s: f64) -> [f64; 2] {
-        let d = self.displacement(0.0, s);
-        [self.origin[0] + d[0], self.origin[1] + d[1]]
+        let i = self.segment_at(s);
+        let c = self.start.get(i).copied().unwrap_or(0.0);
+        let o = self.offset.get(i).copied().unwrap_or([0.0, 0.0]);
+        let d = self.displacement(c, s);
+        [self.origin[0] + o[0] + d[0], self.origin[1] + o[1] + d[1]]
     }
 
     /// Displacement `p_G(b) - p_G(a)` (north, east) \[m\] along the path
@@ -355,8 +409,128 @@ impl Path {
 }
 
 #[cfg(test)]
+#[allow(clippy::indexing_slicing, clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    /// model.md §3's curvature and heading as the sums over every blend
+    /// they are written as (what the path computed before it looked up the
+    /// one blend that can be active).
+    fn by_sums(p: &Path, s: f64) -> (f64, f64, f64, f64) {
+        let w = p.transition;
+        let (mut k, mut dk, mut d2k) = (p.curvature[0], 0.0, 0.0);
+        let mut chi = p.heading0 + p.curvature[0] * s;
+        for (c, jump) in p.blends() {
+            if w > 0.0 {
+                let (h, dh, d2h, i1) = smootherstep((s - c) / w + 0.5);
+                let (_, _, _, i0) = smootherstep(-c / w + 0.5);
+                k += jump * h;
+                dk += jump * dh / w;
+                d2k += jump * d2h / (w * w);
+                chi += jump * w * (i1 - i0);
+            } else if s >= c {
+                k += jump;
+                chi += jump * (s - c);
+            }
+        }
+        (k, dk, d2k, chi)
+    }
+
+    /// Random paths of up to 32 segments (arcs of either sign, radii 20 to
+    /// 400 m, straights 1 to 300 m) with transitions from 0 to the shortest
+    /// segment.
+    fn random_path(seed: &mut u64) -> Path {
+        let mut uniform = |lo: f64, hi: f64| {
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((*seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let n = 1 + (uniform(0.0, 32.0) as usize).min(31);
+        let mut segs = [Segment::Straight { length: 1.0 }; MAX_SEGMENTS];
+        for seg in segs.iter_mut().take(n) {
+            *seg = if uniform(0.0, 1.0) < 0.5 {
+                Segment::Straight {
+                    length: uniform(1.0, 300.0),
+                }
+            } else {
+                let angle = uniform(0.01, 3.0) * if uniform(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+                Segment::Arc {
+                    radius: uniform(20.0, 400.0),
+                    angle,
+                }
+            };
+        }
+        let shortest = segs[..n]
+            .iter()
+            .map(Segment::length)
+            .fold(f64::INFINITY, f64::min);
+        let w = if uniform(0.0, 1.0) < 0.2 {
+            0.0
+        } else {
+            uniform(0.0, shortest)
+        };
+        Path::new(
+            &segs[..n],
+            [uniform(-100.0, 100.0), 0.0],
+            uniform(-3.0, 3.0),
+            w,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_one_active_blend_gives_the_sums_over_every_blend() {
+        let mut seed = 3;
+        for _ in 0..200 {
+            let p = random_path(&mut seed);
+            let (w, end) = (p.transition, p.length());
+            let mut samples = [0.0; 400];
+            for (j, x) in samples.iter_mut().enumerate() {
+                *x = -20.0 + (end + 40.0) * j as f64 / 399.0;
+            }
+            // and the boundaries and window edges themselves
+            let edges = p.segments().len();
+            let at = (1..edges).flat_map(|b| {
+                let c = p.start[b];
+                [c, c - 0.5 * w, c + 0.5 * w, c - 0.25 * w, c + 0.25 * w]
+            });
+            for s in samples.into_iter().chain(at) {
+                let (k, dk, d2k) = p.curvature_derivatives(s);
+                let (rk, rdk, rd2k, rchi) = by_sums(&p, s);
+                assert!((k - rk).abs() <= 1e-14, "s {s}: curvature {k} vs {rk}");
+                assert!(
+                    (dk - rdk).abs() <= 1e-12 * rdk.abs().max(1e-3),
+                    "s {s}: {dk} vs {rdk}"
+                );
+                assert!(
+                    (d2k - rd2k).abs() <= 1e-12 * rd2k.abs().max(1e-3),
+                    "s {s}: {d2k} vs {rd2k}"
+                );
+                let chi = p.heading_at(s);
+                assert!(
+                    (chi - rchi).abs() <= 1e-11,
+                    "s {s}: heading {chi} vs {rchi}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn positions_from_the_segment_start_equal_the_integral_from_the_origin() {
+        let mut seed = 5;
+        for _ in 0..40 {
+            let p = random_path(&mut seed);
+            for j in 0..50 {
+                let s = -10.0 + (p.length() + 20.0) * j as f64 / 49.0;
+                let q = p.position(s);
+                let d = p.displacement(0.0, s);
+                let r = [p.origin[0] + d[0], p.origin[1] + d[1]];
+                let err = (q[0] - r[0]).abs().max((q[1] - r[1]).abs());
+                assert!(err <= 1e-9 * (1.0 + s.abs()), "s {s}: {q:?} vs {r:?}");
+            }
+        }
+    }
 
     #[test]
     fn smootherstep_integral_is_consistent() {
