@@ -12,9 +12,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rdv_cli::certify::{CertifyOptions, Verdict};
-use rdv_cli::family::{case, run, DesiredCurve, Finding};
+use rdv_cli::family::{case, run, Case, DesiredCurve, Finding};
 use rdv_cli::scenario_file::InitialTrajectory;
+use rdv_core::assessment::{assess, CheckKind, Verdict as AssessVerdict};
 use rdv_core::pronto::Status;
+use rdv_core::scenario::{DesiredSpeed, Scenario};
 
 const SEED: u64 = 22;
 const CASES: u64 = 10;
@@ -132,36 +134,47 @@ fn a_last_stage_stall_at_a_saddle_steps_off_it_and_converges() {
     );
 }
 
+/// Case `i` of the family (`dt = 0.2`) drawn for two desired curves, each
+/// with its core scenario, checked to be the same draws: the same
+/// `k_aggr`, wind and road.
+fn twin_cases(i: u64, a: DesiredCurve, b: DesiredCurve) -> [(Case, Scenario); 2] {
+    let [ca, cb] = [a, b].map(|d| case(SEED, i, 0.2, d).unwrap());
+    assert_eq!(ca.k_aggr.to_bits(), cb.k_aggr.to_bits(), "case {i}");
+    let same_draws = (&ca.file.wind, &ca.file.ugv) == (&cb.file.wind, &cb.file.ugv);
+    assert!(same_draws, "case {i}");
+    [ca, cb].map(|c| {
+        let (sc, _) = c.file.to_core().unwrap();
+        (c, sc)
+    })
+}
+
+/// Whether the pre-check's `kind` warns or refuses on `sc` at `k_aggr`.
+fn warns(sc: &Scenario, k_aggr: f64, kind: CheckKind) -> bool {
+    assess(sc, k_aggr)
+        .checks
+        .iter()
+        .any(|c| c.kind == kind && c.verdict != AssessVerdict::Pass)
+}
+
 #[test]
 fn the_flyable_desired_curve_draws_the_same_cases_and_cruises_within_the_limits() {
-    use rdv_core::assessment::{assess, CheckKind, Verdict};
     let (mut steep_paper, mut steep_flyable) = (0, 0);
     for i in 0..100 {
-        let f = case(SEED, i, 0.2, DesiredCurve::Flyable).unwrap();
-        let p = case(SEED, i, 0.2, DesiredCurve::Paper).unwrap();
+        let [(f, fc), (p, pc)] = twin_cases(i, DesiredCurve::Flyable, DesiredCurve::Paper);
         // the same draws: only v0 and gamma_1's airspeed differ
-        assert_eq!(f.k_aggr.to_bits(), p.k_aggr.to_bits());
-        assert_eq!((&f.file.wind, &f.file.ugv), (&p.file.wind, &p.file.ugv));
         assert_eq!(f.file.uav_initial, p.file.uav_initial);
-        let (fc, _) = f.file.to_core().unwrap();
-        let (pc, _) = p.file.to_core().unwrap();
         assert_eq!(fc.v0, fc.uav0.speed, "case {i}");
         assert_eq!(fc.glide_airspeed, 1.15 * fc.limits.airspeed_min);
         assert_eq!(pc.glide_airspeed, pc.limits.airspeed_max);
-        let warns = |sc, kind| {
-            assess(sc, f.k_aggr)
-                .checks
-                .iter()
-                .any(|c| c.kind == kind && c.verdict != Verdict::Pass)
-        };
+        let k = f.k_aggr;
         // the cruise is the start's pace: it warns only where the start does
         assert_eq!(
-            warns(&fc, CheckKind::CruiseAirspeed),
-            warns(&fc, CheckKind::StartAirspeed),
+            warns(&fc, k, CheckKind::CruiseAirspeed),
+            warns(&fc, k, CheckKind::StartAirspeed),
             "case {i}"
         );
-        steep_paper += usize::from(warns(&pc, CheckKind::DescentInWind));
-        steep_flyable += usize::from(warns(&fc, CheckKind::DescentInWind));
+        steep_paper += usize::from(warns(&pc, k, CheckKind::DescentInWind));
+        steep_flyable += usize::from(warns(&fc, k, CheckKind::DescentInWind));
     }
     // gamma_1 at the approach airspeed: far fewer descents steeper than the glide
     assert!(
@@ -173,17 +186,10 @@ fn the_flyable_desired_curve_draws_the_same_cases_and_cruises_within_the_limits(
 #[test]
 fn the_road_limited_desired_curve_plans_every_arc_inside_the_friction_circle() {
     use rdv_cli::family::Road;
-    use rdv_core::assessment::{assess, CheckKind, Verdict};
-    use rdv_core::scenario::DesiredSpeed;
     let (mut planned_flyable, mut planned_limited) = (0, 0);
     for i in 0..100 {
-        let r = case(SEED, i, 0.2, DesiredCurve::RoadLimited).unwrap();
-        let f = case(SEED, i, 0.2, DesiredCurve::Flyable).unwrap();
         // the same case but for the desired speed's rule
-        assert_eq!(r.k_aggr.to_bits(), f.k_aggr.to_bits());
-        assert_eq!((&r.file.wind, &r.file.ugv), (&f.file.wind, &f.file.ugv));
-        let (rc, _) = r.file.to_core().unwrap();
-        let (fc, _) = f.file.to_core().unwrap();
+        let [(r, rc), (f, fc)] = twin_cases(i, DesiredCurve::RoadLimited, DesiredCurve::Flyable);
         assert_eq!(rc.desired_speed, DesiredSpeed::RoadLimited);
         assert_eq!(fc.glide_airspeed, rc.glide_airspeed);
         let planned = |sc| {
@@ -195,13 +201,13 @@ fn the_road_limited_desired_curve_plans_every_arc_inside_the_friction_circle() {
         };
         let (pr, pf) = (planned(&rc), planned(&fc));
         // at most f_lat a_max on every arc the UGV is planned to reach
-        assert_eq!(pr.verdict, Verdict::Pass, "case {i}: {pr:?}");
+        assert_eq!(pr.verdict, AssessVerdict::Pass, "case {i}: {pr:?}");
         assert!(
             pr.value <= 0.8 * rc.limits.ugv_accel_max * (1.0 + 1e-9),
             "case {i}"
         );
-        planned_flyable += usize::from(pf.verdict != Verdict::Pass);
-        planned_limited += usize::from(pr.verdict != Verdict::Pass);
+        planned_flyable += usize::from(pf.verdict != AssessVerdict::Pass);
+        planned_limited += usize::from(pr.verdict != AssessVerdict::Pass);
         // on a straight road the desired curve is the closed form, to the bit
         if r.road == Road::Straight {
             assert_eq!(
@@ -216,24 +222,12 @@ fn the_road_limited_desired_curve_plans_every_arc_inside_the_friction_circle() {
 
 #[test]
 fn the_vehicle_limited_desired_curve_keeps_the_ugvs_and_closes_the_uavs_lead() {
-    use rdv_core::assessment::{assess, CheckKind, Verdict};
     use rdv_core::lead::{CLOSING_SPEED, ENVELOPE_TIME};
-    use rdv_core::scenario::DesiredSpeed;
-    let warns = |sc: &rdv_core::scenario::Scenario, k| {
-        assess(sc, k)
-            .checks
-            .iter()
-            .any(|c| c.kind == CheckKind::DesiredAirspeed && c.verdict != Verdict::Pass)
-    };
     let (mut warned_road, mut warned_vehicle, mut led) = (0, 0, 0);
     for i in 0..100 {
-        let v = case(SEED, i, 0.2, DesiredCurve::VehicleLimited).unwrap();
-        let r = case(SEED, i, 0.2, DesiredCurve::RoadLimited).unwrap();
         // the same case but for the desired speed's rule
-        assert_eq!(v.k_aggr.to_bits(), r.k_aggr.to_bits());
-        assert_eq!((&v.file.wind, &v.file.ugv), (&r.file.wind, &r.file.ugv));
-        let (vc, _) = v.file.to_core().unwrap();
-        let (rc, _) = r.file.to_core().unwrap();
+        let [(v, vc), (r, rc)] =
+            twin_cases(i, DesiredCurve::VehicleLimited, DesiredCurve::RoadLimited);
         assert_eq!(vc.desired_speed, DesiredSpeed::VehicleLimited);
         let (dv, dr) = (vc.descent(v.k_aggr), rc.descent(r.k_aggr));
         // the UGV's curve is the road-limited one: to the bit where both
@@ -256,8 +250,8 @@ fn the_vehicle_limited_desired_curve_keeps_the_ugvs_and_closes_the_uavs_lead() {
             .map(|j| dv.point(t_r * j as f64 / 200.0).lead.abs())
             .fold(0.0, f64::max);
         led += usize::from(largest > 1.0);
-        warned_road += usize::from(warns(&rc, r.k_aggr));
-        warned_vehicle += usize::from(warns(&vc, v.k_aggr));
+        warned_road += usize::from(warns(&rc, r.k_aggr, CheckKind::DesiredAirspeed));
+        warned_vehicle += usize::from(warns(&vc, v.k_aggr, CheckKind::DesiredAirspeed));
     }
     // most cases lead somewhere (79 of 100), and the UAV's own desired
     // speed warns on far fewer (17 against 45 road-limited)
