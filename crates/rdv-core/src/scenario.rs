@@ -206,12 +206,18 @@ impl Scenario {
 
     /// Number of steps `N` for the descent `descent` of this scenario.
     pub fn steps_for(&self, descent: &Descent) -> usize {
-        let n = libm::ceil(self.horizon_time_for(descent) / self.dt - 1e-9);
+        let n = self.step_count(descent);
         if (0.0..1e9).contains(&n) {
             n as usize
         } else {
             0
         }
+    }
+
+    /// `N = ceil(T / dt)` for the descent `descent`, as a number before
+    /// any range check (validation bounds it; non-finite if `T` or `dt` is).
+    pub fn step_count(&self, descent: &Descent) -> f64 {
+        libm::ceil(self.horizon_time_for(descent) / self.dt - 1e-9)
     }
 
     /// The paper's straight-line scenario (model.md §9).

@@ -194,7 +194,7 @@ pub fn scenario_descent(sc: &Scenario, k_aggr: f64) -> Result<Descent, InputErro
             "at most 1024 s with a road- or vehicle-limited desired speed",
         )?;
     }
-    let steps = libm::ceil(sc.horizon_time_for(&descent) / sc.dt - 1e-9);
+    let steps = sc.step_count(&descent);
     check(
         "horizon / dt",
         steps,
